@@ -1,0 +1,181 @@
+"""LAMMPS data files for FAM: units nano, ``atom_style molecular``.
+
+Layout used everywhere in the project
+-------------------------------------
+* Atom types: 1 = aggregate particle, 2 = wall particle (:data:`AGG_TYPE`, :data:`WALL_TYPE`).
+* Molecule IDs: 1 = aggregate, 2 = wall (:data:`AGG_MOL`, :data:`WALL_MOL`).
+* Bond types: 1 = aggregate-aggregate, 2 = aggregate-wall.
+* Angle/dihedral/improper types: 1 = aggregate only, 2 = containing a wall particle.
+* Columns of ``Atoms # molecular``: atom-ID molecule-ID atom-type x y z (nm).
+  MDAnalysis reads these files with ``atom_style="id resid type x y z"``.
+
+:func:`write_data` writes exactly that (plus header counts and the ``extra ... per atom``
+capacities fix fam/topology needs); :func:`read_data` reads it back, and also the files
+LAMMPS's ``write_data`` produces from the same layout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+AGG_TYPE, WALL_TYPE = 1, 2
+AGG_MOL, WALL_MOL = 1, 2
+MDA_ATOM_STYLE = "id resid type x y z"
+
+SECTIONS_TOPO = ("Bonds", "Angles", "Dihedrals", "Impropers")
+_NATOM = {"Bonds": 2, "Angles": 3, "Dihedrals": 4, "Impropers": 4}
+_KEY = {"Bonds": "bonds", "Angles": "angles", "Dihedrals": "dihedrals", "Impropers": "impropers"}
+
+
+@dataclass
+class DataFile:
+    """Contents of a FAM data file (ids are LAMMPS atom tags, 1-based)."""
+
+    ids: np.ndarray                      # (N,) int
+    mol: np.ndarray                      # (N,) int
+    types: np.ndarray                    # (N,) int
+    x: np.ndarray                        # (N, 3) float, nm
+    box: np.ndarray                      # (3, 2) lo/hi, nm
+    masses: dict[int, float]             # atom type -> mass (attogram)
+    velocities: np.ndarray | None = None  # (N, 3) nm/ns = m/s
+    topo: dict[str, list[tuple]] = field(default_factory=dict)  # "bonds" -> [(type, a, b), ...]
+    counts: dict[str, int] = field(default_factory=dict)        # "atom types", "bond types", ...
+    extra: dict[str, int] = field(default_factory=dict)         # "extra bond per atom", ...
+    comment: str = ""
+
+    @property
+    def n(self) -> int:
+        return len(self.ids)
+
+    def index(self) -> dict[int, int]:
+        """Map atom id -> row."""
+        return {int(t): k for k, t in enumerate(self.ids)}
+
+    def bonds(self) -> list[tuple[int, int, int]]:
+        return self.topo.get("bonds", [])
+
+
+def write_data(path: str | Path, data: DataFile) -> None:
+    """Write ``data`` as a LAMMPS data file (deterministic text: same input, same bytes)."""
+    lines = [f"LAMMPS data file (FAM, units nano, atom_style molecular) {data.comment}".rstrip(), ""]
+    lines.append(f"{data.n} atoms")
+    for sec in SECTIONS_TOPO:
+        key = _KEY[sec]
+        lines.append(f"{len(data.topo.get(key, []))} {key}")
+    ntypes = {
+        "atom types": max([int(t) for t in data.types] + list(data.masses), default=1),
+        "bond types": 2, "angle types": 2, "dihedral types": 2, "improper types": 2,
+    }
+    ntypes.update(data.counts)
+    for name in ("atom types", "bond types", "angle types", "dihedral types", "improper types"):
+        lines.append(f"{ntypes[name]} {name}")
+    for name in ("extra bond per atom", "extra angle per atom", "extra dihedral per atom",
+                 "extra improper per atom", "extra special per atom"):
+        if name in data.extra:
+            lines.append(f"{data.extra[name]} {name}")
+    lines.append("")
+    for d, ax in enumerate("xyz"):
+        lines.append(f"{data.box[d, 0]:.10g} {data.box[d, 1]:.10g} {ax}lo {ax}hi")
+    lines += ["", "Masses", ""]
+    for t in sorted(data.masses):
+        lines.append(f"{t} {data.masses[t]:.10g}")
+    lines += ["", "Atoms # molecular", ""]
+    for k in range(data.n):
+        x = data.x[k]
+        lines.append(f"{int(data.ids[k])} {int(data.mol[k])} {int(data.types[k])} "
+                     f"{x[0]:.17g} {x[1]:.17g} {x[2]:.17g}")
+    if data.velocities is not None:
+        lines += ["", "Velocities", ""]
+        for k in range(data.n):
+            v = data.velocities[k]
+            lines.append(f"{int(data.ids[k])} {v[0]:.17g} {v[1]:.17g} {v[2]:.17g}")
+    for sec in SECTIONS_TOPO:
+        rows = data.topo.get(_KEY[sec], [])
+        if not rows:
+            continue
+        lines += ["", sec, ""]
+        for m, row in enumerate(rows, start=1):
+            lines.append(f"{m} " + " ".join(str(int(v)) for v in row))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def read_data(path: str | Path) -> DataFile:
+    """Read a data file written by :func:`write_data` or by LAMMPS ``write_data``.
+
+    Raises ValueError with the file name and line on malformed input.
+    """
+    path = Path(path)
+    text = path.read_text().splitlines()
+    counts: dict[str, int] = {}
+    extra: dict[str, int] = {}
+    box = np.zeros((3, 2))
+    k = 1
+    header_words = ("atoms", "bonds", "angles", "dihedrals", "impropers", "atom types",
+                    "bond types", "angle types", "dihedral types", "improper types")
+    while k < len(text):
+        line = text[k].split("#")[0].strip()
+        if not line:
+            k += 1
+            continue
+        if line.split()[0][0].isalpha():
+            break
+        parts = line.split()
+        rest = " ".join(parts[1:])
+        if rest in header_words:
+            counts[rest] = int(parts[0])
+        elif rest.startswith("extra") and rest.endswith("per atom"):
+            extra[rest] = int(parts[0])
+        elif rest in ("xlo xhi", "ylo yhi", "zlo zhi"):
+            box["xyz".index(rest[0])] = [float(parts[0]), float(parts[1])]
+        k += 1
+    n = counts.get("atoms", 0)
+    sections: dict[str, list[list[str]]] = {}
+    while k < len(text):
+        raw = text[k].strip()
+        if not raw:
+            k += 1
+            continue
+        name = raw.split("#")[0].strip()
+        style_hint = raw.split("#")[1].strip() if "#" in raw else ""
+        if name == "Atoms" and style_hint and style_hint != "molecular":
+            raise ValueError(f"{path}: Atoms section is '{style_hint}', expected 'molecular'")
+        k += 1
+        rows = []
+        while k < len(text):
+            s = text[k].split("#")[0].strip()
+            if s and s.split()[0][0].isalpha():
+                break
+            if s:
+                rows.append(s.split())
+            k += 1
+        sections[name] = rows
+    if "Atoms" not in sections:
+        raise ValueError(f"{path}: no Atoms section")
+    atoms = sorted(sections["Atoms"], key=lambda r: int(r[0]))
+    if len(atoms) != n:
+        raise ValueError(f"{path}: header says {n} atoms, Atoms section has {len(atoms)}")
+    ids = np.array([int(r[0]) for r in atoms])
+    mol = np.array([int(r[1]) for r in atoms])
+    types = np.array([int(r[2]) for r in atoms])
+    x = np.array([[float(v) for v in r[3:6]] for r in atoms])
+    if any(len(r) >= 9 for r in atoms):  # image flags: unwrap
+        img = np.array([[int(v) for v in r[6:9]] if len(r) >= 9 else [0, 0, 0] for r in atoms])
+        x = x + img * (box[:, 1] - box[:, 0])
+    masses = {int(r[0]): float(r[1]) for r in sections.get("Masses", [])}
+    vel = None
+    if "Velocities" in sections:
+        vrows = {int(r[0]): [float(v) for v in r[1:4]] for r in sections["Velocities"]}
+        vel = np.array([vrows[int(t)] for t in ids])
+    topo = {}
+    for sec in SECTIONS_TOPO:
+        if sec in sections:
+            na = _NATOM[sec]
+            topo[_KEY[sec]] = [tuple(int(v) for v in r[1:2 + na]) for r in sections[sec]]
+            if len(topo[_KEY[sec]]) != counts.get(_KEY[sec], 0):
+                raise ValueError(f"{path}: {sec} count differs from the header")
+    return DataFile(ids=ids, mol=mol, types=types, x=x, box=box, masses=masses, velocities=vel,
+                    topo=topo, counts={k2: v for k2, v in counts.items() if "types" in k2},
+                    extra=extra, comment=text[0] if text else "")

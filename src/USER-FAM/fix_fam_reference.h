@@ -1,0 +1,105 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   FAM for LAMMPS: per-interaction reference values.
+
+   Internal fix (ID "FAM_REFERENCE", style FAM/REFERENCE) created on demand
+   by the FAM angle/dihedral/improper styles and by fix fam/topology.  It
+   owns, for every local atom i and every topology slot m of that atom
+   (parallel to atom->angle_type[i][m], atom->dihedral_type[i][m],
+   atom->improper_type[i][m]), the reference values of that interaction:
+
+     ANGLE    : [0] cos(theta0)   [1] r0_ik (Urey-Bradley rest length)
+     DIHEDRAL : [0] cos(phi0)
+     IMPROPER : [0..2] cos(xi0) of the three out-of-plane choices, in the
+                order of fam_geometry.h (term t has out-of-plane atom 4-t:
+                t=0 -> 4th atom, t=1 -> 3rd atom, t=2 -> 2nd atom)
+
+   and, with each slot, the atom tags of the interaction it was set for
+   (the key).  A value equal to FAM_UNSET (-2, no cosine and no distance
+   can take it) means "not yet captured": 0 is a legal value.
+
+   Values live with the atoms that store the interaction in LAMMPS
+   (atom2 with newton_bond on, every atom of it with newton_bond off), so
+   they migrate with pack_exchange/unpack_exchange and survive
+   write_restart/read_restart (restart_peratom) without communication.
+
+   Styles read them through a per-neighbor-list cache: after every
+   neighbor list build, list_ref(kind, n) points at the values of entry n
+   of neighbor->anglelist / dihedrallist / improperlist.
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(FAM/REFERENCE,FixFAMReference);
+// clang-format on
+#else
+
+#ifndef LMP_FIX_FAM_REFERENCE_H
+#define LMP_FIX_FAM_REFERENCE_H
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+static constexpr double FAM_UNSET = -2.0;
+
+class FixFAMReference : public Fix {
+ public:
+  enum Kind { ANGLE = 0, DIHEDRAL = 1, IMPROPER = 2, NKIND = 3 };
+  static constexpr int NVAL[NKIND] = {2, 1, 3};     // values per interaction
+  static constexpr int NATOM[NKIND] = {3, 4, 4};    // atoms per interaction
+
+  FixFAMReference(class LAMMPS *, int, char **);
+  ~FixFAMReference() override;
+  int setmask() override;
+  void init() override;
+  void setup_post_neighbor() override;
+  void post_neighbor() override;
+
+  // find the instance with ID FAM_REFERENCE or create it (call from init_style/init)
+  static FixFAMReference *get_instance(class LAMMPS *);
+
+  // --- per-neighbor-list access for the styles (hot path) -----------------
+  // rebuild the cache of this kind if the neighbor lists were rebuilt since
+  void ensure_list(int kind);
+  // NVAL[kind] values of entry n of the kind's neighbor topology list
+  double *list_ref(int kind, int n) { return listref[kind][n]; }
+  // store captured values for entry n in every local copy of the interaction
+  void capture(int kind, int n, const double *values);
+
+  // --- per-slot access for fix fam/topology ---------------------------------
+  // slot m of local atom i; set_slot stamps the key from the atom's topology arrays
+  double *slot_ref(int kind, int i, int m);
+  void set_slot(int kind, int i, int m, const double *values);
+  void clear_slot(int kind, int i, int m);               // all values FAM_UNSET
+  void copy_slot(int kind, int i, int from, int to);     // when compacting slots
+  int nslots(int kind) const { return maxslot[kind]; }
+
+  // --- Fix per-atom storage hooks ---------------------------------------------
+  double memory_usage() override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  int pack_restart(int, double *) override;
+  void unpack_restart(int, int) override;
+  int size_restart(int) override;
+  int maxsize_restart() override;
+
+ private:
+  int maxslot[NKIND];        // slots per atom (angle_per_atom, ...)
+  double **ref[NKIND];       // ref[kind][i][m*NVAL+v]
+  tagint **key[NKIND];       // key[kind][i][m*NATOM+a]
+  double ***listref;         // listref[kind][n] -> &ref[kind][owner][slot*NVAL]
+  int maxlist[NKIND];
+  bigint list_ncalls[NKIND]; // neighbor->ncalls at the last cache build
+  bigint nlost;              // interactions whose key did not match (recaptured)
+  double dummy[NKIND][3];    // all-UNSET values for entries without storage
+
+  void build_list(int kind);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

@@ -1,0 +1,74 @@
+"""Shared pytest fixtures for FAM for LAMMPS."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "python"))
+
+from fam import lmp as famlmp  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def root() -> Path:
+    return ROOT
+
+
+@pytest.fixture
+def new_lammps():
+    """Factory for in-process LAMMPS instances with the FAM plugin; closed after the test."""
+    made = []
+
+    def factory(args=None, quiet=True):
+        lmp = famlmp.new_lammps(args=args, quiet=quiet)
+        made.append(lmp)
+        return lmp
+
+    yield factory
+    for lmp in made:
+        lmp.close()
+
+
+def run_mpi(nprocs: int, argv: list[str], cwd: Path | None = None, timeout: float = 600,
+            check: bool = True) -> subprocess.CompletedProcess:
+    """Run ``argv`` under this environment's mpirun with ``nprocs`` ranks."""
+    cmd = [str(famlmp.mpirun_binary()), "-np", str(nprocs)] + [str(a) for a in argv]
+    proc = subprocess.run(cmd, cwd=cwd, env=famlmp.subprocess_env(), capture_output=True,
+                          text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n"
+                             f"{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return proc
+
+
+def run_lmp(input_file: Path | str, nprocs: int = 1, variables: dict | None = None,
+            cwd: Path | None = None, timeout: float = 600, check: bool = True
+            ) -> subprocess.CompletedProcess:
+    """Run the wheel's lmp binary on ``input_file`` (with ``-var`` settings) on ``nprocs`` ranks."""
+    argv = [str(famlmp.lmp_binary()), "-in", str(input_file), "-nocite"]
+    for k, v in (variables or {}).items():
+        argv += ["-var", str(k), str(v)]
+    if nprocs == 1:
+        proc = subprocess.run(argv, cwd=cwd, env=famlmp.subprocess_env(), capture_output=True,
+                              text=True, timeout=timeout)
+        if check and proc.returncode != 0:
+            raise AssertionError(f"{' '.join(argv)} failed ({proc.returncode}):\n"
+                                 f"{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+        return proc
+    return run_mpi(nprocs, argv, cwd=cwd, timeout=timeout, check=check)
+
+
+@pytest.fixture(scope="session")
+def mpi():
+    """Access to :func:`run_mpi` and :func:`run_lmp` for tests."""
+    class _MPI:
+        run = staticmethod(run_mpi)
+        lmp = staticmethod(run_lmp)
+        python = sys.executable
+    return _MPI
