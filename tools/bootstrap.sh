@@ -11,6 +11,8 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
+exec 9>"${TMPDIR:-/tmp}/fam-bootstrap-$(echo "$ROOT" | sha1sum | cut -c1-12).lock"
+flock 9  # concurrent bootstraps of one checkout build one at a time
 VENV="$ROOT/.venv"
 PY="${FAM_BOOTSTRAP_PYTHON:-python3}"
 log() { printf '[bootstrap] %s\n' "$*" >&2; }
