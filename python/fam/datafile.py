@@ -128,8 +128,8 @@ def read_data(path: str | Path) -> DataFile:
             counts[rest] = int(parts[0])
         elif rest.startswith("extra") and rest.endswith("per atom"):
             extra[rest] = int(parts[0])
-        elif rest in ("xlo xhi", "ylo yhi", "zlo zhi"):
-            box["xyz".index(rest[0])] = [float(parts[0]), float(parts[1])]
+        elif " ".join(parts[2:4]) in ("xlo xhi", "ylo yhi", "zlo zhi"):
+            box["xyz".index(parts[2][0])] = [float(parts[0]), float(parts[1])]
         k += 1
     n = counts.get("atoms", 0)
     sections: dict[str, list[list[str]]] = {}

@@ -50,7 +50,8 @@ def prepare_environment() -> None:
     _prepared = True
 
 
-def new_lammps(args: list[str] | None = None, comm=None, quiet: bool = True):
+def new_lammps(args: list[str] | None = None, comm=None, quiet: bool = True,
+               require=None):
     """Create a ``lammps.lammps`` instance with the FAM styles available.
 
     Parameters
@@ -61,6 +62,8 @@ def new_lammps(args: list[str] | None = None, comm=None, quiet: bool = True):
         Communicator for the instance (default: MPI_COMM_WORLD).
     quiet : bool
         Suppress the screen output and the log file.
+    require : sequence of (category, name), optional
+        Styles that must be registered (default: every FAM style, :data:`FAM_STYLES`).
     """
     prepare_environment()
     from lammps import lammps  # imported late: needs libmpi first
@@ -69,16 +72,25 @@ def new_lammps(args: list[str] | None = None, comm=None, quiet: bool = True):
     if quiet:
         cmdargs = ["-screen", "none", "-log", "none", "-nocite"] + cmdargs
     lmp = lammps(cmdargs=cmdargs, comm=comm) if comm is not None else lammps(cmdargs=cmdargs)
-    require_fam_styles(lmp)
+    try:
+        require_fam_styles(lmp, require)
+    except RuntimeError:
+        lmp.close()
+        raise
     return lmp
 
 
-def require_fam_styles(lmp) -> None:
-    """Raise RuntimeError unless every FAM style is registered in ``lmp``."""
+FAM_STYLES = (("bond", "fam"), ("angle", "fam"), ("dihedral", "fam"), ("improper", "fam"),
+              ("fix", "fam/topology"), ("fix", "fam/damping"))
+"""Every (category, name) style the FAM plugin registers."""
+
+
+def require_fam_styles(lmp, styles=None) -> None:
+    """Raise RuntimeError unless every style of ``styles`` (default: all FAM styles) is
+    registered in ``lmp``."""
     missing = [
         f"{cat} {name}"
-        for cat, name in (("bond", "fam"), ("angle", "fam"), ("dihedral", "fam"),
-                          ("improper", "fam"), ("fix", "fam/topology"), ("fix", "fam/damping"))
+        for cat, name in (FAM_STYLES if styles is None else styles)
         if not lmp.has_style(cat, name)
     ]
     if missing:

@@ -73,6 +73,12 @@ class FixFAMReference : public Fix {
   void clear_slot(int kind, int i, int m);               // all values FAM_UNSET
   void copy_slot(int kind, int i, int from, int to);     // when compacting slots
   int nslots(int kind) const { return maxslot[kind]; }
+  // force a rebuild of the list caches at the next ensure_list() (call after changing
+  // topology and rebuilding neighbor->*list without a full neighbor build)
+  void invalidate_lists();
+  // values of the interaction whose local atom indices are atoms[0..NATOM-1] (list order),
+  // or nullptr if no local copy exists (not hot: searches the storage atom's slots)
+  double *find_ref(int kind, const int *atoms);
 
   // --- Fix per-atom storage hooks ---------------------------------------------
   double memory_usage() override;
@@ -95,8 +101,16 @@ class FixFAMReference : public Fix {
   bigint list_ncalls[NKIND]; // neighbor->ncalls at the last cache build
   bigint nlost;              // interactions whose key did not match (recaptured)
   double dummy[NKIND][3];    // all-UNSET values for entries without storage
+  int **listptr_seen[NKIND]; // neighbor list array the cache was built for
+  int nlist_seen[NKIND];     // its length
+  int stale[NKIND];          // 1: rebuild at the next ensure_list()
+  int nmax_fix;              // rows allocated in ref[]/key[]
 
   void build_list(int kind);
+  void check_width();
+  void topo_arrays(int kind, int *&num, int **&type, tagint ***atoms);
+  int find_slot(int kind, int i, const tagint *tags);
+  void list_info(int kind, int &nlist, int **&list);
 };
 
 }    // namespace LAMMPS_NS

@@ -1,0 +1,94 @@
+"""``fam generate``, ``fam population`` and ``fam fractal`` (registered by :mod:`fam.cli`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def _add_growth_options(p, need_df: bool) -> None:
+    p.add_argument("--dp", type=float, required=need_df, help="primary particle diameter (nm)")
+    p.add_argument("--df", type=float, required=need_df, help="fractal dimension D_f")
+    p.add_argument("--kf", type=float, default=None,
+                   help="fractal prefactor k_f (default 1.3; 1.7 for D_f < 1.3)")
+    p.add_argument("--method", choices=("tunable", "bd"), default="tunable",
+                   help="tunable PCA (Filippov 2000, default) or the paper's Brownian dynamics")
+    p.add_argument("--rcs", type=float, default=None,
+                   help="BD control sphere (nm): release gap outside the cluster (default d_p) "
+                        "or, with --sphere fixed, the radius about the seed")
+    p.add_argument("--sphere", choices=("growing", "fixed"), default="growing",
+                   help="BD control sphere: follows the cluster (default) or fixed")
+    p.add_argument("--seed", type=int, required=True, help="random seed (same seed, same file)")
+    p.add_argument("--topology", action=argparse_bool(), default=None,
+                   help="also write angles, dihedrals, impropers (default on)")
+
+
+def argparse_bool():
+    import argparse
+    return argparse.BooleanOptionalAction
+
+
+def register(subparsers) -> None:
+    g = subparsers.add_parser("generate", help="one fractal aggregate as a LAMMPS data file")
+    g.add_argument("--n", type=int, default=40, help="number of primary particles (default 40)")
+    _add_growth_options(g, need_df=True)
+    g.add_argument("-o", "--output", required=True, help="data file to write")
+    g.set_defaults(func=cmd_generate)
+
+    p = subparsers.add_parser("population", help="a population of aggregates + manifest.json")
+    p.add_argument("--case", type=int, default=None,
+                   help="Table 1 case: d_p and D_f from inputs/fam_cases.json")
+    p.add_argument("--n", type=int, default=40, help="particles per aggregate (default 40)")
+    p.add_argument("--count", type=int, default=10, help="aggregates (default 10)")
+    _add_growth_options(p, need_df=False)
+    p.add_argument("-o", "--output", required=True, help="directory to write")
+    p.set_defaults(func=cmd_population)
+
+    f = subparsers.add_parser("fractal", help="estimate D_f of an aggregate data file")
+    f.add_argument("file", help="LAMMPS data file (aggregate atoms: type 1)")
+    f.add_argument("--json", action="store_true", help="print one JSON object")
+    f.set_defaults(func=cmd_fractal)
+
+
+def cmd_generate(args) -> int:
+    from fam.datafile import write_data
+
+    from .datafile_build import aggregate_datafile
+    from .generate import generate_aggregate
+
+    agg = generate_aggregate(args.n, args.dp, args.df, args.kf, method=args.method,
+                             seed=args.seed, rcs=args.rcs, bd_sphere=args.sphere)
+    topo = True if args.topology is None else args.topology
+    write_data(args.output, aggregate_datafile(agg.x, args.dp, agg.meta, topology=topo))
+    return 0
+
+
+def cmd_population(args) -> int:
+    from .population import case_dp_df, write_population
+
+    if args.case is not None:
+        d_p, d_f = case_dp_df(args.case)
+        d_p = args.dp if args.dp is not None else d_p
+        d_f = args.df if args.df is not None else d_f
+    else:
+        if args.df is None or args.dp is None:
+            raise ValueError("population: give --case N or both --df and --dp")
+        d_p, d_f = args.dp, args.df
+    topo = True if args.topology is None else args.topology
+    man = write_population(args.output, args.n, d_p, d_f, count=args.count, seed=args.seed,
+                           k_f=args.kf, method=args.method, rcs=args.rcs, topology=topo,
+                           bd_sphere=args.sphere)
+    print(f"wrote {man['count']} aggregates to {Path(args.output)}")
+    return 0
+
+
+def cmd_fractal(args) -> int:
+    from .fractal import fractal_report
+
+    rep = fractal_report(args.file)
+    if args.json:
+        print(json.dumps(rep, sort_keys=True))
+    else:
+        for k in sorted(rep):
+            print(f"{k}: {rep[k]}")
+    return 0

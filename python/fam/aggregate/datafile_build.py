@@ -1,0 +1,131 @@
+"""Turn an aggregate (sphere centres) into a FAM LAMMPS data file (:mod:`fam.datafile`).
+
+Layout (docs/architecture.md): units nano, ``atom_style molecular``, aggregate atoms type 1 in
+molecule 1, 2 atom types (type 2 = wall, mass of a d_p/4 sphere) so that a deck can add the
+wall; bonds of type 1 for every touching pair (``|r - d_p| <= 1e-9 d_p``); optionally the
+angles, dihedrals and impropers implied by the bond graph (:mod:`fam.topology`, canonical
+orientation, type 1).
+
+``extra ... per atom`` capacities (:data:`EXTRA_CAPACITY`)
+----------------------------------------------------------
+LAMMPS adds these to the largest per-atom count found in the file.  With ``newton_bond on``
+(the default) a bond is stored on one atom, an angle/dihedral/improper on its 2nd atom, so the
+capacity an atom needs is set by its own coordination after an impact.  A compacted sphere
+can touch up to 12 aggregate neighbours (kissing number) plus 6 wall spheres (the two nearest
+shells of the hexagonal d_p/4 monolayer; ``z_pp_max``, ``z_ps_max`` of inputs/fam_cases.json):
+18 bonds; C(18, 2) = 153 tees at a vertex (160); torsions stored on atom b of a-b-c-d with b < c reach a few
+hundred for z ~ 8-10 everywhere (600 covers z = 9 around every sphere); inversions stored on
+the smallest neighbour of a centre: up to ~12 C(z-1, 2)/z per centre, 300 covers z = 10.
+The special list holds 1-2, 1-3 (and 1-4) neighbours: 60 covers z = 7 with 1-3 neighbours.
+These cover any realistic impact of FAM aggregates (z_mean <= ~6); raise them with
+``extra_capacity=`` if a deck reports "bond/angle/... atoms missing" or "per atom" overflow.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fam.datafile import AGG_MOL, AGG_TYPE, WALL_TYPE, DataFile
+from fam.geometry import coordination_number, radius_of_gyration, touching_pairs
+from fam.topology import configurations
+
+#: density of aggregate and wall particles (kg/m^3), SPEC.md section 3
+RHO_P = 2600.0
+RHO_S = 2600.0
+#: ratio d_s / d_p of wall sphere to primary particle diameter (SPEC.md section 4)
+WALL_DIAMETER_RATIO = 0.25
+
+EXTRA_CAPACITY = {
+    "extra bond per atom": 18,
+    "extra angle per atom": 160,
+    "extra dihedral per atom": 600,
+    "extra improper per atom": 300,
+    "extra special per atom": 60,
+}
+
+
+def sphere_mass_ag(d_nm: float, rho: float = RHO_P) -> float:
+    """Mass of a sphere of diameter ``d_nm`` (nm) and density ``rho`` (kg/m^3), in attograms.
+
+    20 nm at 2600 kg/m^3: 1.0891e-20 kg = 10.891 ag.
+    """
+    d = d_nm * 1e-9
+    return rho * np.pi * d ** 3 / 6.0 * 1e21
+
+
+def format_meta(meta: dict) -> str:
+    """Deterministic ``key=value`` text for the data file's first line."""
+    parts = []
+    for k, v in meta.items():
+        if isinstance(v, float):
+            v = f"{v:.10g}"
+        parts.append(f"{k}={v}")
+    return " ".join(parts)
+
+
+def parse_meta(comment: str) -> dict:
+    """Inverse of :func:`format_meta` on a data file's first line (numbers become floats/ints)."""
+    out: dict = {}
+    for tok in comment.split():
+        if "=" not in tok:
+            continue
+        k, v = tok.split("=", 1)
+        for conv in (int, float):
+            try:
+                out[k] = conv(v)
+                break
+            except ValueError:
+                continue
+        else:
+            out[k] = v
+    return out
+
+
+def aggregate_datafile(x: np.ndarray, d_p: float, meta: dict | None = None,
+                       topology: bool = True, margin: float | None = None,
+                       extra_capacity: dict | None = None) -> DataFile:
+    """Build the :class:`~fam.datafile.DataFile` of an aggregate.
+
+    Parameters
+    ----------
+    x : (N, 3) array
+        Sphere centres (nm); shifted so that the centre of mass is at the origin.
+    d_p : float
+        Primary particle diameter (nm).
+    meta : dict, optional
+        Written (``key=value``) into the first line after ``R_g``, ``zeta_0`` which are
+        computed here; put D_f, k_f, seed, method in it.
+    topology : bool
+        Also write the angles, dihedrals and impropers of the bond graph.
+    margin : float, optional
+        Gap (nm) between the aggregate's bounding sphere and the box faces (default d_p).
+        The box is the cube around the bounding sphere, so it holds any rotation.
+    extra_capacity : dict, optional
+        Overrides of :data:`EXTRA_CAPACITY`.
+    """
+    x = np.asarray(x, dtype=float)
+    x = x - x.mean(axis=0)
+    n = len(x)
+    pairs = touching_pairs(x, d_p)
+    rg = radius_of_gyration(x)
+    zeta0 = coordination_number(n, pairs)
+    info = {"N": n, "d_p": float(d_p)}
+    info.update(meta or {})
+    info.update({"R_g": rg, "zeta_0": zeta0, "rg_convention": "centres"})
+    ids = np.arange(1, n + 1)
+    bonds = [(int(i) + 1, int(j) + 1) for i, j in pairs]
+    topo: dict[str, list[tuple]] = {"bonds": [(1, i, j) for i, j in bonds]}
+    if topology:
+        conf = configurations(bonds)
+        for key in ("angles", "dihedrals", "impropers"):
+            topo[key] = [(1, *t) for t in conf[key]]
+    half = float(np.max(np.linalg.norm(x, axis=1))) + 0.5 * d_p + (d_p if margin is None
+                                                                     else margin)
+    box = np.array([[-half, half]] * 3)
+    extra = dict(EXTRA_CAPACITY)
+    extra.update(extra_capacity or {})
+    return DataFile(
+        ids=ids, mol=np.full(n, AGG_MOL), types=np.full(n, AGG_TYPE), x=x, box=box,
+        masses={AGG_TYPE: sphere_mass_ag(d_p, RHO_P),
+                WALL_TYPE: sphere_mass_ag(WALL_DIAMETER_RATIO * d_p, RHO_S)},
+        topo=topo, extra=extra, comment=format_meta(info))

@@ -1,0 +1,77 @@
+"""Populations of aggregates (the paper's 10 per D_f) written as data files + manifest.json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from fam.datafile import write_data
+from fam.geometry import coordination_number, radius_of_gyration, touching_pairs
+
+from .datafile_build import aggregate_datafile
+from .generate import generate_aggregate
+
+#: where the Table 1 cases live (written by the parameters layer)
+CASES_FILE = Path(__file__).resolve().parents[3] / "inputs" / "fam_cases.json"
+
+
+def case_dp_df(case: int, cases_file: Path | str = CASES_FILE) -> tuple[float, float]:
+    """(d_p in nm, D_f) of Table 1 case ``case`` from ``inputs/fam_cases.json``.
+
+    Accepts a top-level list of case objects or a dict holding ``cases`` (list or mapping by
+    number); a case object needs ``d_p`` (nm if > 1e-3, else m) and ``D_f`` (or ``df``).
+    """
+    path = Path(cases_file)
+    if not path.exists():
+        raise FileNotFoundError(f"population: {path} does not exist; give --df and --dp")
+    data = json.loads(path.read_text())
+    cases = data.get("cases", data) if isinstance(data, dict) else data
+    entry = None
+    if isinstance(cases, dict):
+        entry = cases.get(str(case)) or cases.get(case)
+    else:
+        for c in cases:
+            if int(c.get("case", c.get("id", -1))) == int(case):
+                entry = c
+                break
+    if entry is None:
+        raise ValueError(f"population: case {case} not found in {path}")
+    d_p = None
+    for key in ("d_p_nm", "d_p", "dp"):
+        if key in entry:
+            d_p = float(entry[key])
+            break
+    d_f = entry.get("D_f", entry.get("df", entry.get("d_f")))
+    if d_p is None or d_f is None:
+        raise ValueError(f"population: case {case} in {path} lacks d_p or D_f")
+    if d_p < 1e-3:  # metres
+        d_p *= 1e9
+    return d_p, float(d_f)
+
+
+def write_population(out_dir: Path | str, n: int, d_p: float, d_f: float, count: int = 10,
+                     seed: int = 0, k_f: float | None = None, method: str = "tunable",
+                     rcs: float | None = None, topology: bool = True,
+                     bd_sphere: str = "growing") -> dict:
+    """Write ``count`` aggregates ``agg_00.data ...`` and ``manifest.json`` into ``out_dir``.
+
+    Aggregate ``i`` uses seed ``seed + i``.  Returns the manifest (also written).
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    entries = []
+    for i in range(count):
+        agg = generate_aggregate(n, d_p, d_f, k_f, method=method, seed=seed + i, rcs=rcs,
+                                 bd_sphere=bd_sphere)
+        data = aggregate_datafile(agg.x, d_p, agg.meta, topology=topology)
+        name = f"agg_{i:02d}.data"
+        write_data(out / name, data)
+        pairs = touching_pairs(agg.x, d_p)
+        entries.append({"file": name, "N": n, "d_p": float(d_p), **agg.meta,
+                        "R_g": radius_of_gyration(agg.x),
+                        "zeta_0": coordination_number(n, pairs), "rg_convention": "centres"})
+    manifest = {"N": n, "d_p": float(d_p), "D_f": float(d_f), "method": method,
+                "seed": int(seed), "count": count, "units": {"d_p": "nm", "R_g": "nm"},
+                "aggregates": entries}
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
+    return manifest

@@ -1,0 +1,190 @@
+"""One impact in-process: the lammps Python module runs ``inputs/impact.in``.
+
+:class:`ImpactRunner` keeps one LAMMPS instance for many impacts (``clear`` between them,
+no per-impact start-up).  Per impact it
+
+1. clears the instance and deletes every variable (``clear`` keeps variables, and an
+   ``index`` variable cannot be redefined, so a stale value would leak into the next impact);
+2. sets the deck variables with ``variable NAME index VALUE`` (U, case, agg, seed, angle,
+   dump, out, fam_root, plus the campaign's deck overrides such as dt and tmax);
+3. runs ``file inputs/impact.in`` from the repository root;
+4. analyses in-process: the final state gathered from the instance (``gather_atoms`` /
+   ``gather_bonds``; ``${out}/final.data`` if the deck left no system), the initial state
+   from ``${out}/initial.data``, plus ``f_topo[1]``/``f_topo[2]`` (cumulative bonds broken
+   and formed, aggregate-wall bonds included) and the deck's ``${out}/summary.json``.
+
+The returned row is deterministic for a given task: it does not depend on which instance or
+rank ran it, nor on what that instance ran before.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+from fam.analysis import analyze_state, state_from_datafile, state_from_lammps
+from fam.campaign.config import ROOT, Task
+
+#: the impact deck; ``FAM_IMPACT_DECK`` overrides it (a user's own deck with the same contract)
+DECK = Path(os.environ.get("FAM_IMPACT_DECK") or ROOT / "inputs" / "impact.in")
+
+
+@contextmanager
+def _cwd(path: Path):
+    old = os.getcwd()
+    os.chdir(path)
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+def fam_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("fam")
+    except Exception:  # noqa: BLE001
+        return "unknown"
+
+
+class ImpactRunner:
+    """Run impacts one after another in one in-process LAMMPS instance.
+
+    Parameters
+    ----------
+    workdir : str or Path
+        Scratch folder; impact ``key`` writes into ``workdir/key`` (removed after analysis
+        unless ``keep``).
+    comm : mpi4py communicator, optional
+        Communicator of the LAMMPS instance (MPI.COMM_SELF for campaign workers).
+    deck : str or Path
+        The impact deck (default ``inputs/impact.in``).
+    keep : bool
+        Keep each impact's output folder (initial/final data, summary).
+    rank : int
+        Recorded in the row (informational).
+    fresh_instance : bool
+        Create a new LAMMPS instance (in-process, a few ms) for every impact instead of
+        ``clear``.  ``clear`` keeps LAMMPS's ``Variable`` object, whose ``random()`` generator
+        of equal-style variables is seeded at its first use only; a deck drawing random numbers
+        that way would make an impact depend on the impacts before it.  The project deck does
+        not (tests/test_campaign.py checks history independence), so the default is ``clear``.
+    """
+
+    def __init__(self, workdir: str | Path, comm=None, deck: str | Path | None = None,
+                 keep: bool = False, rank: int = 0, fresh_instance: bool = False):
+        self.workdir = Path(workdir).resolve()
+        self.workdir.mkdir(parents=True, exist_ok=True)
+        self.comm = comm
+        self.deck = Path(deck if deck is not None else DECK).resolve()
+        self.fresh_instance = fresh_instance
+        if not self.deck.is_file():
+            raise FileNotFoundError(f"impact deck {self.deck} not found")
+        self.keep = keep
+        self.rank = rank
+        self.host = socket.gethostname()
+        self.lmp = None
+
+    def _instance(self):
+        if self.lmp is None:
+            from fam.lmp import new_lammps
+
+            self.lmp = new_lammps(comm=self.comm)
+        return self.lmp
+
+    def close(self) -> None:
+        if self.lmp is not None:
+            self.lmp.close()
+            self.lmp = None
+
+    def _reset(self, lmp) -> None:
+        lmp.command("clear")
+        for name in list(lmp.available_ids("variable")):
+            lmp.command(f"variable {name} delete")
+
+    def run(self, task: Task) -> dict:
+        """Run ``task`` and return its store row (see :mod:`fam.campaign.store`).
+
+        Raises
+        ------
+        RuntimeError
+            If LAMMPS fails (the instance is discarded and recreated on the next call).
+        """
+        out = self.workdir / task.key
+        if out.exists():
+            shutil.rmtree(out)                 # a killed earlier attempt
+        out.mkdir(parents=True)
+        if self.fresh_instance:
+            self.close()
+        lmp = self._instance()
+        t0 = time.perf_counter()
+        try:
+            self._reset(lmp)
+            variables = task.variables()
+            variables.update({"out": str(out), "fam_root": str(ROOT)})
+            for name, value in variables.items():
+                lmp.command(f'variable {name} index "{value}"')
+            with _cwd(ROOT):
+                lmp.file(str(self.deck))
+            run_time = time.perf_counter() - t0
+            topo = self._fix_topo(lmp)
+            if lmp.get_natoms() > 0:
+                final = state_from_lammps(lmp)
+            else:
+                final = state_from_datafile(out / "final.data", "fam")
+            self._reset(lmp)
+        except Exception as exc:
+            self.close()
+            raise RuntimeError(f"impact {task.key} failed: {exc}") from exc
+        initial = state_from_datafile(out / "initial.data", "fam")
+        obs = analyze_state(final, initial)
+        summary_file = out / "summary.json"
+        if summary_file.is_file():
+            try:
+                obs["summary"] = json.loads(summary_file.read_text())
+            except json.JSONDecodeError:
+                obs["summary"] = None
+        if not self.keep:
+            shutil.rmtree(out, ignore_errors=True)
+        return self._row(task, obs, topo, run_time)
+
+    @staticmethod
+    def _fix_topo(lmp) -> tuple:
+        """(broken, formed) from fix ``topo`` (None if the deck has no such fix)."""
+        try:
+            from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+
+            if "topo" not in lmp.available_ids("fix"):
+                return None, None
+            b = lmp.extract_fix("topo", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, 0)
+            f = lmp.extract_fix("topo", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR, 1)
+            return int(round(b)), int(round(f))
+        except Exception:  # noqa: BLE001
+            return None, None
+
+    def _row(self, task: Task, obs: dict, topo: tuple, run_time: float) -> dict:
+        lmp = self.lmp
+        rel = Path(task.agg)
+        agg = str(rel.relative_to(ROOT)) if rel.is_relative_to(ROOT) else str(rel)
+        row = {
+            "task_key": task.key, "task_index": task.index, "case_id": task.case, "U": task.U,
+            "agg": agg, "agg_index": task.agg_index, "orientation": task.orientation,
+            "seed": task.seed, "angle": task.angle, "deck": task.deck,
+            "lmp_bonds_broken": topo[0], "lmp_bonds_formed": topo[1],
+            "observables": obs, "run_time": run_time,
+            "lammps_version": str(lmp.version()) if lmp is not None else None,
+            "fam_version": fam_version(), "host": self.host, "rank": self.rank,
+            "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        }
+        for k in ("n_particles", "n_fragments", "largest_fragment", "fragment_sizes", "rg_mean",
+                  "rg0", "rg_ratio", "zeta", "zeta0", "zeta_ratio", "regime", "bonds_broken",
+                  "bonds_formed", "n_wall_bonds", "n_wall_bonded", "n_rebound",
+                  "rebound_particles", "deposited_particles"):
+            row[k] = obs.get(k)
+        return row

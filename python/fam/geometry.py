@@ -1,0 +1,127 @@
+"""Small geometric helpers shared by the aggregate, wall and analysis code.
+
+All lengths are in the caller's unit (nm in the project); positions are ``(N, 3)`` arrays of
+sphere centres.
+
+Radius of gyration convention (SPEC.md section 4)
+-------------------------------------------------
+Everywhere in FAM the radius of gyration is taken over sphere *centres*,
+``R_g^2 = (1/N) sum |x_i - x_cm|^2`` (a monomer has ``R_g = 0``).  FracVAL-style generators
+add each sphere's own ``(3/5) a^2`` (a = sphere radius); :func:`radius_of_gyration` offers that
+as ``convention="fracval"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+#: relative tolerance that defines "touching": |r - d_p| <= CONTACT_RTOL * d_p
+CONTACT_RTOL = 1e-9
+
+
+def center_of_mass(x: np.ndarray) -> np.ndarray:
+    """Centre of mass of identical spheres (the mean of the centres), same unit as ``x``."""
+    return np.asarray(x, dtype=float).mean(axis=0)
+
+
+def radius_of_gyration(x: np.ndarray, a: float | None = None,
+                       convention: str = "centres") -> float:
+    """Radius of gyration of identical spheres.
+
+    Parameters
+    ----------
+    x : (N, 3) array
+        Sphere centres (nm).
+    a : float, optional
+        Sphere radius (nm); required for ``convention="fracval"``.
+    convention : {"centres", "fracval"}
+        ``"centres"`` (project default): over the centres only.  ``"fracval"``: adds each
+        sphere's own ``(3/5) a^2`` to ``R_g^2``.
+
+    Returns
+    -------
+    float
+        R_g in the unit of ``x``.
+    """
+    x = np.asarray(x, dtype=float)
+    rg2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
+    if convention == "centres":
+        return float(np.sqrt(rg2))
+    if convention == "fracval":
+        if a is None:
+            raise ValueError("radius_of_gyration: convention 'fracval' needs the sphere radius a")
+        return float(np.sqrt(rg2 + 0.6 * a * a))
+    raise ValueError(f"radius_of_gyration: unknown convention '{convention}' "
+                     "(expected 'centres' or 'fracval')")
+
+
+def prescribed_rg(n: np.ndarray | int, a: float, d_f: float, k_f: float) -> np.ndarray | float:
+    """Fractal law ``R_g = a (n / k_f)^(1/D_f)`` (Filippov et al. 2000), unit of ``a``."""
+    return a * (np.asarray(n, dtype=float) / k_f) ** (1.0 / d_f)
+
+
+def pair_distances(x: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
+    """All pairs closer than ``cutoff``: returns ``(pairs (M, 2) with i < j, distances (M,))``."""
+    x = np.asarray(x, dtype=float)
+    pairs = cKDTree(x).query_pairs(cutoff, output_type="ndarray")
+    if len(pairs) == 0:
+        return np.zeros((0, 2), dtype=int), np.zeros(0)
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    d = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1)
+    return pairs, d
+
+
+def touching_pairs(x: np.ndarray, d_p: float, rtol: float = CONTACT_RTOL) -> np.ndarray:
+    """Index pairs ``(i, j)``, i < j, sorted, with ``|r_ij - d_p| <= rtol d_p`` (bonds)."""
+    pairs, d = pair_distances(x, d_p * (1.0 + 2 * rtol))
+    return pairs[np.abs(d - d_p) <= rtol * d_p]
+
+
+def overlapping_pairs(x: np.ndarray, d_p: float, rtol: float = CONTACT_RTOL) -> np.ndarray:
+    """Index pairs closer than ``d_p (1 - rtol)`` (overlaps; none in a valid aggregate)."""
+    pairs, d = pair_distances(x, d_p)
+    return pairs[d < d_p * (1.0 - rtol)]
+
+
+def connected_components(n: int, pairs: np.ndarray) -> list[list[int]]:
+    """Connected components (lists of indices, largest first) of a graph on ``n`` nodes."""
+    parent = list(range(n))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i, j in np.asarray(pairs, dtype=int).reshape(-1, 2):
+        ri, rj = find(int(i)), find(int(j))
+        if ri != rj:
+            parent[max(ri, rj)] = min(ri, rj)
+    comps: dict[int, list[int]] = {}
+    for i in range(n):
+        comps.setdefault(find(i), []).append(i)
+    return sorted(comps.values(), key=lambda c: (-len(c), c[0]))
+
+
+def coordination_number(n: int, pairs: np.ndarray) -> float:
+    """Mean number of bonds per particle, ``zeta = 2 M / n`` for ``M`` bonds."""
+    return 2.0 * len(pairs) / n if n else 0.0
+
+
+def check_aggregate(x: np.ndarray, d_p: float, rtol: float = CONTACT_RTOL) -> np.ndarray:
+    """Validate an aggregate: no overlaps, connected through touching pairs.
+
+    Returns the touching pairs; raises ValueError naming the first problem found.
+    """
+    over = overlapping_pairs(x, d_p, rtol)
+    if len(over):
+        i, j = over[0]
+        r = np.linalg.norm(np.asarray(x)[i] - np.asarray(x)[j])
+        raise ValueError(f"aggregate: spheres {i} and {j} overlap (r = {r:.12g}, d_p = {d_p})")
+    pairs = touching_pairs(x, d_p, rtol)
+    comps = connected_components(len(x), pairs)
+    if len(comps) > 1:
+        raise ValueError(f"aggregate: not connected ({len(comps)} components, sizes "
+                         f"{[len(c) for c in comps]})")
+    return pairs

@@ -1,0 +1,42 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   FAM for LAMMPS: dihedral_style fam (cos^2 torsion, Eq. 16, switched near collinear tees)
+   Per-interaction references in FixFAMReference; see docs/styles/dihedral_fam.md.
+------------------------------------------------------------------------- */
+
+#ifdef DIHEDRAL_CLASS
+// clang-format off
+DihedralStyle(fam,DihedralFAM);
+// clang-format on
+#else
+
+#ifndef LMP_DIHEDRAL_FAM_H
+#define LMP_DIHEDRAL_FAM_H
+
+#include "dihedral.h"
+
+namespace LAMMPS_NS {
+
+class DihedralFAM : public Dihedral {
+ public:
+  DihedralFAM(class LAMMPS *);
+  ~DihedralFAM() override;
+  void compute(int, int) override;
+  void coeff(int, char **) override;
+  void init() override;
+  void init_style() override;
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  void write_data(FILE *) override;
+  void *extract(const char *, int &) override;
+
+ protected:
+  double *k_t;
+  class FixFAMReference *fixref;
+
+  virtual void allocate();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

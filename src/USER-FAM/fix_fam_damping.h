@@ -1,0 +1,51 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   FAM for LAMMPS: fix fam/damping (paper Eq. 10, 27, 29; SPEC.md section 2).
+
+   Pairwise, momentum-conserving damping:
+     F_i -= f_pp (v_i - v_j)  over bonds i-j between two aggregate atoms,
+     F_i -= f_ub (v_i - v_k)  over the outer pair i-k of every tee (angle),
+     F_i -= f_ps v_i          for each bond of i to a wall atom.
+   Contributions are accumulated from the bond and angle neighbor lists
+   (with ghosts when newton_bond is on, then reverse-communicated) and added
+   to the forces of the atoms in the fix group.  The scalar is the energy
+   dissipated so far.  See docs/styles/fix_fam_damping.md.
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(fam/damping,FixFAMDamping);
+// clang-format on
+#else
+
+#ifndef LMP_FIX_FAM_DAMPING_H
+#define LMP_FIX_FAM_DAMPING_H
+
+#include "fix.h"
+
+namespace LAMMPS_NS {
+
+class FixFAMDamping : public Fix {
+ public:
+  FixFAMDamping(class LAMMPS *, int, char **);
+  ~FixFAMDamping() override;
+  int setmask() override;
+  void init() override;
+  void setup(int) override;
+  void post_force(int) override;
+  double compute_scalar() override;
+  int pack_reverse_comm(int, int, double *) override;
+  void unpack_reverse_comm(int, int *, double *) override;
+  double memory_usage() override;
+
+ private:
+  double f_pp, f_ub, f_ps;
+  int *iswall;           // [itype] 1 if wall type
+  int nmax;
+  double **fdamp;        // damping force accumulator (local + ghost)
+  double dissipated;     // local dissipated energy (summed in compute_scalar)
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

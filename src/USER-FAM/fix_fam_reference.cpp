@@ -1,0 +1,569 @@
+/* ----------------------------------------------------------------------
+   FAM for LAMMPS: per-interaction reference values (see fix_fam_reference.h).
+
+   Storage: ref[kind][i][m*NVAL+v] and key[kind][i][m*NATOM+a] are parallel
+   to atom->angle_*[i][m] (dihedral, improper).  A slot whose key differs
+   from the atom's current topology tags was moved or replaced by a command
+   that does not know about FAM: its values are treated as unset (and
+   recaptured); the number of such slots is reported once per neighbor
+   build.  A slot with an all-zero key was never stamped (fresh slot, or
+   values written through slot_ref()): its values are adopted.
+------------------------------------------------------------------------- */
+
+#include "fix_fam_reference.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neighbor.h"
+#include "update.h"
+
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+constexpr int FixFAMReference::NVAL[];
+constexpr int FixFAMReference::NATOM[];
+
+static const char *const KINDNAME[3] = {"angle", "dihedral", "improper"};
+
+/* ---------------------------------------------------------------------- */
+
+FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), listref(nullptr), nlost(0), nmax_fix(0)
+{
+  if (narg != 3) error->all(FLERR, "Illegal fix FAM/REFERENCE command: takes no arguments");
+  if (atom->molecular != Atom::MOLECULAR)
+    error->all(FLERR,
+               "Fix FAM/REFERENCE (FAM angle/dihedral/improper styles) needs a molecular atom "
+               "style with per-atom topology (atom_style template is not supported)");
+
+  restart_peratom = 1;
+  create_attribute = 1;
+
+  listref = new double **[NKIND];
+  for (int k = 0; k < NKIND; k++) {
+    maxslot[k] = 0;
+    ref[k] = nullptr;
+    key[k] = nullptr;
+    listref[k] = nullptr;
+    maxlist[k] = 0;
+    list_ncalls[k] = -1;
+    listptr_seen[k] = nullptr;
+    nlist_seen[k] = -1;
+    stale[k] = 1;
+    for (int v = 0; v < 3; v++) dummy[k][v] = FAM_UNSET;
+  }
+  maxslot[ANGLE] = atom->angle_per_atom;
+  maxslot[DIHEDRAL] = atom->dihedral_per_atom;
+  maxslot[IMPROPER] = atom->improper_per_atom;
+
+  grow_arrays(atom->nmax);
+  for (int i = 0; i < atom->nmax; i++) set_arrays(i);
+  atom->add_callback(Atom::GROW);
+  atom->add_callback(Atom::RESTART);
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixFAMReference::~FixFAMReference()
+{
+  if (modify->get_fix_by_id(id)) {
+    atom->delete_callback(id, Atom::GROW);
+    atom->delete_callback(id, Atom::RESTART);
+  }
+  for (int k = 0; k < NKIND; k++) {
+    memory->destroy(ref[k]);
+    memory->destroy(key[k]);
+    memory->sfree(listref[k]);
+  }
+  delete[] listref;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMReference::setmask()
+{
+  return POST_NEIGHBOR | MIN_POST_NEIGHBOR;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::init()
+{
+  check_width();
+  for (int k = 0; k < NKIND; k++) stale[k] = 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::setup_post_neighbor()
+{
+  post_neighbor();
+}
+
+/* ----------------------------------------------------------------------
+   rebuild the caches of the kinds that have a FAM style (or at least a
+   topology list) and report slots whose key did not match
+------------------------------------------------------------------------- */
+
+void FixFAMReference::post_neighbor()
+{
+  for (int k = 0; k < NKIND; k++)
+    if (maxslot[k] > 0) build_list(k);
+
+  bigint all = 0;
+  MPI_Allreduce(&nlost, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
+  nlost = 0;
+  if (all && comm->me == 0)
+    error->warning(FLERR,
+                   "Fix FAM/REFERENCE: {} stored FAM reference value set(s) did not match the "
+                   "current topology (changed by a command that does not know FAM); they are "
+                   "recaptured from the current geometry",
+                   all);
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixFAMReference *FixFAMReference::get_instance(LAMMPS *lmp)
+{
+  Fix *f = lmp->modify->get_fix_by_id("FAM_REFERENCE");
+  if (!f) f = lmp->modify->add_fix("FAM_REFERENCE all FAM/REFERENCE");
+  auto *r = dynamic_cast<FixFAMReference *>(f);
+  if (!r)
+    lmp->error->all(FLERR, "Fix ID FAM_REFERENCE is reserved for the FAM reference-value store");
+  return r;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::ensure_list(int kind)
+{
+  int nlist, **list;
+  list_info(kind, nlist, list);
+  if (stale[kind] || list_ncalls[kind] != neighbor->ncalls || listptr_seen[kind] != list ||
+      nlist_seen[kind] != nlist)
+    build_list(kind);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::invalidate_lists()
+{
+  for (int k = 0; k < NKIND; k++) stale[k] = 1;
+}
+
+/* ----------------------------------------------------------------------
+   store values for entry n in every local copy of the interaction
+------------------------------------------------------------------------- */
+
+void FixFAMReference::capture(int kind, int n, const double *values)
+{
+  const int nv = NVAL[kind];
+  const int na = NATOM[kind];
+  int nlist, **list;
+  list_info(kind, nlist, list);
+  if (n < 0 || n >= nlist) error->one(FLERR, "Fix FAM/REFERENCE: capture of a bad list entry");
+
+  if (force->newton_bond) {
+    double *r = listref[kind][n];
+    if (r == dummy[kind]) return;
+    for (int v = 0; v < nv; v++) r[v] = values[v];
+    return;
+  }
+
+  // newton_bond off: every local atom of the interaction stores a copy
+  const int nlocal = atom->nlocal;
+  tagint tags[4];
+  for (int a = 0; a < na; a++) tags[a] = atom->tag[list[n][a]];
+  for (int a = 0; a < na; a++) {
+    const int i = list[n][a];
+    if (i >= nlocal) continue;
+    const int m = find_slot(kind, i, tags);
+    if (m < 0) continue;
+    double *r = &ref[kind][i][m * nv];
+    tagint *kk = &key[kind][i][m * na];
+    for (int v = 0; v < nv; v++) r[v] = values[v];
+    for (int b = 0; b < na; b++) kk[b] = tags[b];
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double *FixFAMReference::slot_ref(int kind, int i, int m)
+{
+  if (m < 0 || m >= maxslot[kind] || i < 0 || i >= atom->nmax)
+    error->one(FLERR, "Fix FAM/REFERENCE: {} slot {} of atom index {} out of range",
+               KINDNAME[kind], m, i);
+  return &ref[kind][i][m * NVAL[kind]];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::set_slot(int kind, int i, int m, const double *values)
+{
+  double *r = slot_ref(kind, i, m);
+  for (int v = 0; v < NVAL[kind]; v++) r[v] = values[v];
+  int *num, **type;
+  tagint **at[4];
+  topo_arrays(kind, num, type, at);
+  tagint *kk = &key[kind][i][m * NATOM[kind]];
+  for (int a = 0; a < NATOM[kind]; a++) kk[a] = at[a][i][m];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::clear_slot(int kind, int i, int m)
+{
+  double *r = slot_ref(kind, i, m);
+  for (int v = 0; v < NVAL[kind]; v++) r[v] = FAM_UNSET;
+  tagint *kk = &key[kind][i][m * NATOM[kind]];
+  for (int a = 0; a < NATOM[kind]; a++) kk[a] = 0;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::copy_slot(int kind, int i, int from, int to)
+{
+  if (from == to) return;
+  double *rf = slot_ref(kind, i, from);
+  double *rt = slot_ref(kind, i, to);
+  for (int v = 0; v < NVAL[kind]; v++) rt[v] = rf[v];
+  tagint *kf = &key[kind][i][from * NATOM[kind]];
+  tagint *kt = &key[kind][i][to * NATOM[kind]];
+  for (int a = 0; a < NATOM[kind]; a++) kt[a] = kf[a];
+}
+
+/* ---------------------------------------------------------------------- */
+
+double *FixFAMReference::find_ref(int kind, const int *atoms)
+{
+  const int nlocal = atom->nlocal;
+  const int na = NATOM[kind];
+  tagint tags[4];
+  for (int a = 0; a < na; a++) {
+    if (atoms[a] < 0 || atoms[a] >= atom->nlocal + atom->nghost) return nullptr;
+    tags[a] = atom->tag[atoms[a]];
+  }
+  for (int a = 0; a < na; a++) {
+    const int i = atoms[a];
+    if (i >= nlocal) continue;
+    if (force->newton_bond && a != 1) continue;
+    const int m = find_slot(kind, i, tags);
+    if (m < 0) continue;
+    const tagint *kk = &key[kind][i][m * na];
+    bool zero = true, match = true;
+    for (int b = 0; b < na; b++) {
+      if (kk[b] != 0) zero = false;
+      if (kk[b] != tags[b]) match = false;
+    }
+    if (match || zero) return &ref[kind][i][m * NVAL[kind]];
+    return dummy[kind];
+  }
+  return nullptr;
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixFAMReference::memory_usage()
+{
+  double bytes = 0.0;
+  for (int k = 0; k < NKIND; k++) {
+    bytes += (double) nmax_fix * maxslot[k] * (NVAL[k] * sizeof(double) + NATOM[k] * sizeof(tagint));
+    bytes += (double) maxlist[k] * sizeof(double *);
+  }
+  return bytes;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::grow_arrays(int nmax)
+{
+  for (int k = 0; k < NKIND; k++) {
+    if (maxslot[k] <= 0) continue;
+    memory->grow(ref[k], nmax, maxslot[k] * NVAL[k], "fam/reference:ref");
+    memory->grow(key[k], nmax, maxslot[k] * NATOM[k], "fam/reference:key");
+    stale[k] = 1;    // cached pointers may have moved
+  }
+  nmax_fix = nmax;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::copy_arrays(int i, int j, int /*delflag*/)
+{
+  for (int k = 0; k < NKIND; k++) {
+    if (maxslot[k] <= 0) continue;
+    memcpy(ref[k][j], ref[k][i], sizeof(double) * maxslot[k] * NVAL[k]);
+    memcpy(key[k][j], key[k][i], sizeof(tagint) * maxslot[k] * NATOM[k]);
+    stale[k] = 1;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::set_arrays(int i)
+{
+  for (int k = 0; k < NKIND; k++) {
+    if (maxslot[k] <= 0) continue;
+    for (int v = 0; v < maxslot[k] * NVAL[k]; v++) ref[k][i][v] = FAM_UNSET;
+    for (int a = 0; a < maxslot[k] * NATOM[k]; a++) key[k][i][a] = 0;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   per-atom buffer layout (exchange and restart, after restart's length):
+   for each kind: n = used slots, then n x (NVAL values, NATOM key tags)
+------------------------------------------------------------------------- */
+
+int FixFAMReference::pack_exchange(int i, double *buf)
+{
+  int n = 0;
+  for (int k = 0; k < NKIND; k++) {
+    int *num, **type;
+    tagint **at[4];
+    int ns = 0;
+    if (maxslot[k] > 0) {
+      topo_arrays(k, num, type, at);
+      ns = num[i];
+      if (ns > maxslot[k]) ns = maxslot[k];
+    }
+    buf[n++] = ns;
+    for (int m = 0; m < ns; m++) {
+      for (int v = 0; v < NVAL[k]; v++) buf[n++] = ref[k][i][m * NVAL[k] + v];
+      for (int a = 0; a < NATOM[k]; a++) buf[n++] = ubuf(key[k][i][m * NATOM[k] + a]).d;
+    }
+  }
+  return n;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMReference::unpack_exchange(int nlocal, double *buf)
+{
+  int n = 0;
+  set_arrays(nlocal);
+  for (int k = 0; k < NKIND; k++) {
+    const int ns = static_cast<int>(buf[n++]);
+    for (int m = 0; m < ns; m++) {
+      const bool keep = m < maxslot[k];
+      for (int v = 0; v < NVAL[k]; v++, n++)
+        if (keep) ref[k][nlocal][m * NVAL[k] + v] = buf[n];
+      for (int a = 0; a < NATOM[k]; a++, n++)
+        if (keep) key[k][nlocal][m * NATOM[k] + a] = (tagint) ubuf(buf[n]).i;
+    }
+    if (maxslot[k] > 0) stale[k] = 1;
+  }
+  return n;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMReference::pack_restart(int i, double *buf)
+{
+  const int n = pack_exchange(i, &buf[1]) + 1;
+  buf[0] = n;
+  return n;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::unpack_restart(int nlocal, int nth)
+{
+  double **extra = atom->extra;
+  int m = 0;
+  for (int i = 0; i < nth; i++) m += static_cast<int>(extra[nlocal][m]);
+  m++;
+  unpack_exchange(nlocal, &extra[nlocal][m]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMReference::size_restart(int i)
+{
+  int n = 1;
+  for (int k = 0; k < NKIND; k++) {
+    n++;
+    if (maxslot[k] <= 0) continue;
+    int *num, **type;
+    tagint **at[4];
+    topo_arrays(k, num, type, at);
+    int ns = num[i];
+    if (ns > maxslot[k]) ns = maxslot[k];
+    n += ns * (NVAL[k] + NATOM[k]);
+  }
+  return n;
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMReference::maxsize_restart()
+{
+  int n = 1;
+  for (int k = 0; k < NKIND; k++) n += 1 + maxslot[k] * (NVAL[k] + NATOM[k]);
+  return n;
+}
+
+/* ----------------------------------------------------------------------
+   private helpers
+------------------------------------------------------------------------- */
+
+void FixFAMReference::topo_arrays(int kind, int *&num, int **&type, tagint ***at)
+{
+  at[3] = nullptr;
+  if (kind == ANGLE) {
+    num = atom->num_angle;
+    type = atom->angle_type;
+    at[0] = atom->angle_atom1;
+    at[1] = atom->angle_atom2;
+    at[2] = atom->angle_atom3;
+  } else if (kind == DIHEDRAL) {
+    num = atom->num_dihedral;
+    type = atom->dihedral_type;
+    at[0] = atom->dihedral_atom1;
+    at[1] = atom->dihedral_atom2;
+    at[2] = atom->dihedral_atom3;
+    at[3] = atom->dihedral_atom4;
+  } else {
+    num = atom->num_improper;
+    type = atom->improper_type;
+    at[0] = atom->improper_atom1;
+    at[1] = atom->improper_atom2;
+    at[2] = atom->improper_atom3;
+    at[3] = atom->improper_atom4;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::list_info(int kind, int &nlist, int **&list)
+{
+  if (kind == ANGLE) {
+    nlist = neighbor->nanglelist;
+    list = neighbor->anglelist;
+  } else if (kind == DIHEDRAL) {
+    nlist = neighbor->ndihedrallist;
+    list = neighbor->dihedrallist;
+  } else {
+    nlist = neighbor->nimproperlist;
+    list = neighbor->improperlist;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   slot of local atom i holding the interaction with these tags (in order), -1 if none
+------------------------------------------------------------------------- */
+
+int FixFAMReference::find_slot(int kind, int i, const tagint *tags)
+{
+  if (maxslot[kind] <= 0) return -1;
+  int *num, **type;
+  tagint **at[4];
+  topo_arrays(kind, num, type, at);
+  const int na = NATOM[kind];
+  const int ns = num[i] < maxslot[kind] ? num[i] : maxslot[kind];
+  for (int m = 0; m < ns; m++) {
+    if (type[i][m] <= 0) continue;
+    int a = 0;
+    while (a < na && at[a][i][m] == tags[a]) a++;
+    if (a == na) return m;
+  }
+  return -1;
+}
+
+/* ----------------------------------------------------------------------
+   the per-atom slot count may have grown (e.g. read_data extra/...): widen
+------------------------------------------------------------------------- */
+
+void FixFAMReference::check_width()
+{
+  const int want[NKIND] = {atom->angle_per_atom, atom->dihedral_per_atom,
+                           atom->improper_per_atom};
+  for (int k = 0; k < NKIND; k++) {
+    if (want[k] <= maxslot[k]) continue;
+    const int nv = NVAL[k], na = NATOM[k];
+    double **nref = nullptr;
+    tagint **nkey = nullptr;
+    memory->create(nref, nmax_fix > 0 ? nmax_fix : 1, want[k] * nv, "fam/reference:ref");
+    memory->create(nkey, nmax_fix > 0 ? nmax_fix : 1, want[k] * na, "fam/reference:key");
+    for (int i = 0; i < nmax_fix; i++) {
+      for (int v = 0; v < want[k] * nv; v++)
+        nref[i][v] = v < maxslot[k] * nv ? ref[k][i][v] : FAM_UNSET;
+      for (int a = 0; a < want[k] * na; a++) nkey[i][a] = a < maxslot[k] * na ? key[k][i][a] : 0;
+    }
+    memory->destroy(ref[k]);
+    memory->destroy(key[k]);
+    ref[k] = nref;
+    key[k] = nkey;
+    maxslot[k] = want[k];
+    stale[k] = 1;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   cache: listref[kind][n] -> values of entry n of the neighbor topology list.
+   Storage atom: newton_bond on -> the 2nd atom (list[n][1]); off -> the lowest
+   local index of the entry (ntopo_*_{all,partial}.cpp add an entry only from
+   the atom i with i <= every index of the entry, and i is that atom itself).
+------------------------------------------------------------------------- */
+
+void FixFAMReference::build_list(int kind)
+{
+  check_width();
+  int nlist, **list;
+  list_info(kind, nlist, list);
+  const int na = NATOM[kind];
+  const int nv = NVAL[kind];
+  const int nlocal = atom->nlocal;
+  const int newton_bond = force->newton_bond;
+  tagint *tag = atom->tag;
+
+  if (nlist > maxlist[kind]) {
+    maxlist[kind] = nlist + nlist / 4 + 16;
+    listref[kind] = (double **) memory->srealloc(listref[kind], sizeof(double *) * maxlist[kind],
+                                                 "fam/reference:listref");
+  }
+
+  tagint tags[4];
+  for (int n = 0; n < nlist; n++) {
+    int owner;
+    if (newton_bond)
+      owner = list[n][1];
+    else {
+      owner = list[n][0];
+      for (int a = 1; a < na; a++)
+        if (list[n][a] < owner) owner = list[n][a];
+    }
+    for (int a = 0; a < na; a++) tags[a] = tag[list[n][a]];
+    const int m = (owner >= 0 && owner < nlocal) ? find_slot(kind, owner, tags) : -1;
+    if (m < 0)
+      error->one(FLERR,
+                 "Fix FAM/REFERENCE: {} entry {} (atom IDs {} {} {}) has no storage slot on its "
+                 "owning atom (unsupported topology layout)",
+                 KINDNAME[kind], n, tags[0], tags[1], tags[2]);
+    tagint *kk = &key[kind][owner][m * na];
+    double *r = &ref[kind][owner][m * nv];
+    bool zero = true, match = true;
+    for (int a = 0; a < na; a++) {
+      if (kk[a] != 0) zero = false;
+      if (kk[a] != tags[a]) match = false;
+    }
+    if (!match) {
+      if (!zero) {
+        nlost++;
+        for (int v = 0; v < nv; v++) r[v] = FAM_UNSET;
+      }
+      for (int a = 0; a < na; a++) kk[a] = tags[a];
+    }
+    listref[kind][n] = r;
+  }
+
+  list_ncalls[kind] = neighbor->ncalls;
+  listptr_seen[kind] = list;
+  nlist_seen[kind] = nlist;
+  stale[kind] = 0;
+}

@@ -1,0 +1,1051 @@
+/* ----------------------------------------------------------------------
+   FAM for LAMMPS: fix fam/topology (bond breaking and formation,
+   regeneration of tees, torsions and inversions, special lists).
+   See fix_fam_topology.h and docs/styles/fix_fam_topology.md.
+------------------------------------------------------------------------- */
+
+#include "fix_fam_topology.h"
+
+#include "atom.h"
+#include "bond.h"
+#include "comm.h"
+#include "domain.h"
+#include "error.h"
+#include "fam_geometry.h"
+#include "fix_fam_reference.h"
+#include "force.h"
+#include "memory.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "pair.h"
+#include "update.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+namespace {
+enum { EV_BREAK = 0, EV_CREATE = 1 };
+using Conf = FixFAMTopology::Conf;
+
+Conf make_conf(tagint a, tagint b, tagint c, tagint d, int type)
+{
+  Conf x;
+  x.t = {a, b, c, d};
+  x.type = type;
+  return x;
+}
+
+// canonical orientations (docs/architecture.md)
+inline void canon_angle(tagint &a, tagint &b)
+{
+  if (b < a) std::swap(a, b);
+}
+inline void canon_dihedral(tagint &a, tagint &b, tagint &c, tagint &d)
+{
+  if (c < b) {
+    std::swap(a, d);
+    std::swap(b, c);
+  }
+}
+
+void sort_unique(std::vector<tagint> &v)
+{
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
+void sort_unique(std::vector<Conf> &v)
+{
+  std::sort(v.begin(), v.end());
+  v.erase(std::unique(v.begin(), v.end()), v.end());
+}
+
+bool contains(const std::vector<tagint> &v, tagint t)
+{
+  return std::binary_search(v.begin(), v.end(), t);
+}
+
+const char *const KINDNAME[3] = {"angle", "dihedral", "improper"};
+}    // namespace
+
+/* ---------------------------------------------------------------------- */
+
+FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
+    Fix(lmp, narg, arg), bondtype_of(nullptr), iswall(nullptr), ycr(nullptr), r0(nullptr),
+    ycr_max(0.0), build13(0), build14(0), list(nullptr), ref(nullptr), maxpartner(0),
+    npartner(nullptr), partner(nullptr), coord(nullptr), partners_valid(0), nbroken(0),
+    nformed(0)
+{
+  MPI_Comm_rank(world, &me);
+  MPI_Comm_size(world, &nprocs);
+
+  if (narg < 4) utils::missing_cmd_args(FLERR, "fix fam/topology", error);
+  nevery = utils::inumeric(FLERR, arg[3], false, lmp);
+  if (nevery <= 0) error->all(FLERR, "Illegal fix fam/topology command: Nevery must be > 0");
+  if (atom->molecular != Atom::MOLECULAR)
+    error->all(FLERR, "Fix fam/topology requires a molecular atom style (atom_style molecular)");
+
+  const int ntypes = atom->ntypes;
+  breakflag = createflag = wallconfig = 1;
+  angletype[0] = dihedraltype[0] = impropertype[0] = 1;
+  angletype[1] = dihedraltype[1] = impropertype[1] = 2;
+  bool user_bondtypes = false, user_walltypes = false;
+
+  int iarg = 4;
+  while (iarg < narg) {
+    const std::string kw = arg[iarg];
+    auto yesno = [&](int &flag) {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix fam/topology " + kw, error);
+      flag = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
+    };
+    auto pair2 = [&](int *v) {
+      if (iarg + 3 > narg) utils::missing_cmd_args(FLERR, "fix fam/topology " + kw, error);
+      v[0] = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      v[1] = utils::inumeric(FLERR, arg[iarg + 2], false, lmp);
+      if (v[0] <= 0 || v[1] <= 0)
+        error->all(FLERR, "Illegal fix fam/topology {} values: types must be > 0", kw);
+      iarg += 3;
+    };
+    if (kw == "bondtypes") {
+      if (iarg + 4 > narg) utils::missing_cmd_args(FLERR, "fix fam/topology bondtypes", error);
+      if (!user_bondtypes) bondtype_args.clear();
+      user_bondtypes = true;
+      int it = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      int jt = utils::inumeric(FLERR, arg[iarg + 2], false, lmp);
+      int bt = utils::inumeric(FLERR, arg[iarg + 3], false, lmp);
+      if (it < 1 || it > ntypes || jt < 1 || jt > ntypes)
+        error->all(FLERR, "Illegal fix fam/topology bondtypes: atom type out of range 1-{}",
+                   ntypes);
+      if (bt < 1 || bt > atom->nbondtypes)
+        error->all(FLERR, "Illegal fix fam/topology bondtypes: bond type {} out of range 1-{}",
+                   bt, atom->nbondtypes);
+      bondtype_args.push_back({it, jt, bt});
+      iarg += 4;
+    } else if (kw == "walltypes") {
+      user_walltypes = true;
+      walltype_args.clear();
+      iarg++;
+      while (iarg < narg && utils::is_integer(arg[iarg])) {
+        int t = utils::inumeric(FLERR, arg[iarg], false, lmp);
+        if (t < 1 || t > ntypes)
+          error->all(FLERR, "Illegal fix fam/topology walltypes: atom type {} out of range 1-{}",
+                     t, ntypes);
+        walltype_args.push_back(t);
+        iarg++;
+      }
+    } else if (kw == "wallconfig") {
+      yesno(wallconfig);
+    } else if (kw == "break") {
+      yesno(breakflag);
+    } else if (kw == "create") {
+      yesno(createflag);
+    } else if (kw == "angletypes") {
+      pair2(angletype);
+    } else if (kw == "dihedraltypes") {
+      pair2(dihedraltype);
+    } else if (kw == "impropertypes") {
+      pair2(impropertype);
+    } else {
+      error->all(FLERR, "Illegal fix fam/topology command: unknown keyword {}", kw);
+    }
+  }
+
+  // defaults of the project's data layout: type 1 aggregate, 2 wall;
+  // bond type 1 aggregate-aggregate, 2 aggregate-wall
+  if (!user_bondtypes) {
+    bondtype_args.push_back({1, 1, 1});
+    if (ntypes >= 2 && atom->nbondtypes >= 2) bondtype_args.push_back({1, 2, 2});
+  }
+  if (!user_walltypes && ntypes >= 2) walltype_args.push_back(2);
+
+  memory->create(bondtype_of, ntypes + 1, ntypes + 1, "fam/topology:bondtype_of");
+  memory->create(iswall, ntypes + 1, "fam/topology:iswall");
+  for (int i = 0; i <= ntypes; i++) {
+    iswall[i] = 0;
+    for (int j = 0; j <= ntypes; j++) bondtype_of[i][j] = 0;
+  }
+  for (auto &b : bondtype_args) {
+    if (b[0] > ntypes || b[1] > ntypes || b[2] > atom->nbondtypes)
+      error->all(FLERR, "Fix fam/topology: default bondtypes {} {} -> {} do not fit this system",
+                 b[0], b[1], b[2]);
+    bondtype_of[b[0]][b[1]] = bondtype_of[b[1]][b[0]] = b[2];
+  }
+  for (int t : walltype_args) iswall[t] = 1;
+
+  // outputs
+  vector_flag = 1;
+  size_vector = 8;
+  global_freq = 1;
+  extvector = 0;
+  peratom_flag = 1;
+  size_peratom_cols = 0;
+  peratom_freq = 1;
+  restart_global = 1;
+  force_reneighbor = 1;
+  next_reneighbor = -1;
+  for (double &v : outvec) v = 0.0;
+  for (bigint &v : nchanged_setup) v = 0;
+
+  maxpartner = MAX(1, atom->maxspecial);
+  comm_forward = 1 + maxpartner;
+  maxexchange = 2 + maxpartner;
+  grow_arrays(atom->nmax);
+  atom->add_callback(Atom::GROW);
+  for (int i = 0; i < atom->nmax; i++) set_arrays(i);
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixFAMTopology::~FixFAMTopology()
+{
+  if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
+  memory->destroy(bondtype_of);
+  memory->destroy(iswall);
+  memory->destroy(npartner);
+  memory->destroy(partner);
+  memory->destroy(coord);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMTopology::setmask()
+{
+  int mask = 0;
+  mask |= POST_INTEGRATE;
+  mask |= PRE_NEIGHBOR;    // only so that setup_pre_neighbor() is called
+  return mask;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::post_constructor()
+{
+  ref = FixFAMReference::get_instance(lmp);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::init()
+{
+  ref = FixFAMReference::get_instance(lmp);
+
+  // bond style fam provides y_cr and r0 per bond type
+
+  if (!force->bond || !force->bond_style || strcmp(force->bond_style, "fam") != 0)
+    error->all(FLERR, "Fix fam/topology requires bond_style fam");
+  int dim = -1;
+  ycr = static_cast<double *>(force->bond->extract("y_cr", dim));
+  if (!ycr || dim != 1) error->all(FLERR, "Fix fam/topology: bond_style fam provides no y_cr");
+  dim = -1;
+  r0 = static_cast<double *>(force->bond->extract("r0", dim));
+  if (!r0 || dim != 1) error->all(FLERR, "Fix fam/topology: bond_style fam provides no r0");
+  ycr_max = 0.0;
+  for (int t = 1; t <= atom->nbondtypes; t++) ycr_max = MAX(ycr_max, ycr[t]);
+
+  if (!atom->num_bond || !atom->num_angle || !atom->num_dihedral || !atom->num_improper)
+    error->all(FLERR,
+               "Fix fam/topology requires an atom style with bonds, angles, dihedrals and "
+               "impropers (atom_style molecular)");
+
+  for (int k = 0; k < 2; k++) {
+    const bool used = (k == 0) || (wallconfig && !walltype_args.empty());
+    if (!used) continue;
+    if (angletype[k] > atom->nangletypes)
+      error->all(FLERR,
+                 "Fix fam/topology: angle type {} out of range 1-{}; declare the angle types in "
+                 "the data file or use the angletypes keyword",
+                 angletype[k], atom->nangletypes);
+    if (dihedraltype[k] > atom->ndihedraltypes)
+      error->all(FLERR,
+                 "Fix fam/topology: dihedral type {} out of range 1-{}; declare the dihedral "
+                 "types in the data file or use the dihedraltypes keyword",
+                 dihedraltype[k], atom->ndihedraltypes);
+    if (impropertype[k] > atom->nimpropertypes)
+      error->all(FLERR,
+                 "Fix fam/topology: improper type {} out of range 1-{}; declare the improper "
+                 "types in the data file or use the impropertypes keyword",
+                 impropertype[k], atom->nimpropertypes);
+  }
+
+  // special list: mirror what Special::build() stores for these weights
+
+  if (force->special_angle || force->special_dihedral)
+    error->all(FLERR, "Fix fam/topology does not support special_bonds angle/dihedral yes");
+  if (force->special_lj[1] != 0.0 || force->special_coul[1] != 0.0)
+    error->all(FLERR,
+               "Fix fam/topology requires special_bonds with 1-2 weights 0 (bonded pairs are "
+               "excluded from pair lists), e.g. special_bonds lj 0 1 1");
+  const bool w13 = force->special_lj[2] == 1.0 && force->special_coul[2] == 1.0;
+  const bool w14 = force->special_lj[3] == 1.0 && force->special_coul[3] == 1.0;
+  build13 = !(w13 && w14);
+  build14 = build13 && !w14;
+
+  // creation needs an occasional pair list reaching r0 of every created bond type
+
+  if (createflag) {
+    if (!force->pair)
+      error->all(FLERR,
+                 "Fix fam/topology bond creation requires a pair style whose cutoff reaches r0 "
+                 "of the created bonds, e.g. pair_style zero {:.8g}",
+                 ycr_max);
+    for (auto &b : bondtype_args) {
+      double cutsq = force->pair->cutsq[b[0]][b[1]];
+      double r0b = r0[b[2]];
+      if (cutsq < r0b * r0b) {
+        double cut = std::sqrt(cutsq);
+        error->all(FLERR,
+                   "Fix fam/topology: pair cutoff {:.8g} for atom types {} {} is below r0 = {:.8g} "
+                   "of bond type {}; use e.g. pair_style zero {:.8g}",
+                   cut, b[0], b[1], r0b, b[2], ycr_max);
+      }
+    }
+    neighbor->add_request(this, NeighConst::REQ_OCCASIONAL);
+  }
+
+  // ghost atoms must reach 3 bonds (torsions with newton_bond off, 1-4 specials)
+
+  double cutpair = force->pair ? force->pair->cutforce + neighbor->skin : 0.0;
+  double cutghost = MAX(comm->cutghostuser, cutpair);
+  double need = 3.0 * ycr_max + neighbor->skin;
+  if (cutghost < need)
+    error->all(FLERR,
+               "Fix fam/topology needs ghost atoms within 3 bond lengths: communication cutoff "
+               "{:.8g} < 3*y_cr + skin = {:.8g}; use comm_modify cutoff {:.8g}",
+               cutghost, need, need);
+
+  // partner-list capacity follows the special-list capacity
+
+  int want = MAX(1, atom->maxspecial);
+  if (want != maxpartner) {
+    memory->destroy(partner);
+    maxpartner = want;
+    memory->create(partner, atom->nmax, maxpartner, "fam/topology:partner");
+    for (int i = 0; i < atom->nmax; i++) npartner[i] = 0;
+    partners_valid = 0;
+    comm_forward = 1 + maxpartner;
+    maxexchange = 2 + maxpartner;
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::init_list(int, NeighList *ptr)
+{
+  list = ptr;
+}
+
+/* ----------------------------------------------------------------------
+   before the first neighbor build of a run: rebuild the bond graph from the
+   bonds and normalise the stored topology to what the graph implies
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::setup_pre_neighbor()
+{
+  build_partners();
+  comm->forward_comm(this);
+  bigint added[3], removed[3];
+  regenerate(added, removed);
+  rebuild_special();
+  recount();
+  partners_valid = 1;
+
+  bigint all_added[3], all_removed[3];
+  MPI_Allreduce(added, all_added, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+  MPI_Allreduce(removed, all_removed, 3, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (me == 0) {
+    bigint nb = atom->nbonds, na = atom->nangles, nd = atom->ndihedrals, ni = atom->nimpropers;
+    utils::logmesg(lmp,
+                   "fix fam/topology: {} bonds, {} angles, {} dihedrals, {} impropers; setup "
+                   "normalisation added/removed slots: angles {}/{}, dihedrals {}/{}, "
+                   "impropers {}/{}\n",
+                   nb, na, nd, ni, all_added[0], all_removed[0], all_added[1], all_removed[1],
+                   all_added[2], all_removed[2]);
+  }
+  for (int k = 0; k < 3; k++) nchanged_setup[k] = all_added[k] + all_removed[k];
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::pre_neighbor() {}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::post_integrate()
+{
+  if (update->ntimestep % nevery) return;
+  if (!breakflag && !createflag) return;
+  if (!partners_valid)
+    error->all(FLERR, "Fix fam/topology: bond graph not initialised (a run with 'pre no' after "
+                      "a change of the special-list capacity is not supported)");
+
+  // ghost positions are stale after the integrator's first half step
+
+  comm->forward_comm();
+
+  std::vector<tagint> mine;
+  find_events(mine);
+
+  // gather all events on all ranks; sort and deduplicate
+
+  int nmine = static_cast<int>(mine.size());
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int ntotal = 0;
+  for (int p = 0; p < nprocs; p++) {
+    displs[p] = ntotal;
+    ntotal += counts[p];
+  }
+  if (ntotal == 0) return;
+  std::vector<tagint> all(ntotal);
+  MPI_Allgatherv(mine.data(), nmine, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(),
+                 MPI_LMP_TAGINT, world);
+  std::vector<std::array<tagint, 4>> events;    // kind, tag1 < tag2, bond type
+  for (int n = 0; n < ntotal; n += 4) events.push_back({all[n], all[n + 1], all[n + 2], all[n + 3]});
+  std::sort(events.begin(), events.end());
+  events.erase(std::unique(events.begin(), events.end()), events.end());
+
+  // apply identically on every rank: breaks first, then creations
+
+  bigint nb = 0, nf = 0;
+  for (auto &e : events) {
+    if (e[0] == EV_BREAK) {
+      apply_break(e[1], e[2]);
+      nb++;
+    } else {
+      apply_create(e[1], e[2], static_cast<int>(e[3]));
+      nf++;
+    }
+  }
+  nbroken += nb;
+  nformed += nf;
+
+  comm->forward_comm(this);
+  bigint added[3], removed[3];
+  regenerate(added, removed);
+  rebuild_special();
+  recount();
+
+  // topology neighbor lists must be rebuilt before the forces of this step
+  next_reneighbor = update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   candidate events of this rank as (kind, min tag, max tag, bond type)
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::find_events(std::vector<tagint> &ev)
+{
+  double **x = atom->x;
+  int *mask = atom->mask;
+  int *type = atom->type;
+  tagint *tag = atom->tag;
+  int *num_bond = atom->num_bond;
+  int **bond_type = atom->bond_type;
+  tagint **bond_atom = atom->bond_atom;
+  const int nlocal = atom->nlocal;
+
+  if (breakflag) {
+    for (int i = 0; i < nlocal; i++) {
+      for (int m = 0; m < num_bond[i]; m++) {
+        int bt = bond_type[i][m];
+        if (bt <= 0) continue;
+        int j = domain->closest_image(i, atom_index(bond_atom[i][m], "bond partner"));
+        if (!((mask[i] | mask[j]) & groupbit)) continue;
+        double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        double rsq = dx * dx + dy * dy + dz * dz;
+        if (rsq > ycr[bt] * ycr[bt]) {
+          tagint a = tag[i], b = bond_atom[i][m];
+          canon_angle(a, b);
+          ev.insert(ev.end(), {EV_BREAK, a, b, bt});
+        }
+      }
+    }
+  }
+
+  if (createflag && list) {
+    neighbor->build_one(list);
+    const int inum = list->inum;
+    int *ilist = list->ilist;
+    int *numneigh = list->numneigh;
+    int **firstneigh = list->firstneigh;
+    for (int ii = 0; ii < inum; ii++) {
+      int i = ilist[ii];
+      if (i >= nlocal) continue;
+      int itype = type[i];
+      int *jlist = firstneigh[i];
+      for (int jj = 0; jj < numneigh[i]; jj++) {
+        int j = jlist[jj] & NEIGHMASK;
+        int jtype = type[j];
+        int bt = bondtype_of[itype][jtype];
+        if (!bt) continue;
+        const bool gi = mask[i] & groupbit, gj = mask[j] & groupbit;
+        if (!((gi && gj) || (gi && iswall[jtype]) || (gj && iswall[itype]))) continue;
+        if (tag[i] == tag[j]) continue;
+        double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        double rsq = dx * dx + dy * dy + dz * dz;
+        if (rsq > r0[bt] * r0[bt]) continue;
+        bool bonded = false;
+        for (int k = 0; k < npartner[i]; k++)
+          if (partner[i][k] == tag[j]) bonded = true;
+        if (bonded) continue;
+        tagint a = tag[i], b = tag[j];
+        canon_angle(a, b);
+        ev.insert(ev.end(), {EV_CREATE, a, b, bt});
+      }
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::apply_break(tagint u, tagint v)
+{
+  int *num_bond = atom->num_bond;
+  int **bond_type = atom->bond_type;
+  tagint **bond_atom = atom->bond_atom;
+  const tagint ends[2][2] = {{u, v}, {v, u}};
+  for (auto &e : ends) {
+    int i = local_index(e[0]);
+    if (i < 0) continue;
+    int w = 0;
+    for (int m = 0; m < num_bond[i]; m++) {
+      if (bond_atom[i][m] == e[1]) continue;
+      bond_atom[i][w] = bond_atom[i][m];
+      bond_type[i][w] = bond_type[i][m];
+      w++;
+    }
+    num_bond[i] = w;
+    remove_partner(i, e[1]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   new bond u-v (u < v): with newton_bond on it is stored on u (the
+   smaller tag), with newton_bond off on both atoms
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::apply_create(tagint u, tagint v, int bt)
+{
+  int *num_bond = atom->num_bond;
+  int **bond_type = atom->bond_type;
+  tagint **bond_atom = atom->bond_atom;
+  const tagint ends[2][2] = {{u, v}, {v, u}};
+  for (int k = 0; k < 2; k++) {
+    int i = local_index(ends[k][0]);
+    if (i < 0) continue;
+    if (k == 0 || !force->newton_bond) {
+      if (num_bond[i] >= atom->bond_per_atom) {
+        tagint t = ends[k][0];
+        int cap = atom->bond_per_atom;
+        error->one(FLERR,
+                   "Fix fam/topology: atom {} would exceed {} bonds per atom; increase "
+                   "extra/bond/per/atom (read_data or create_box keyword)",
+                   t, cap);
+      }
+      bond_type[i][num_bond[i]] = bt;
+      bond_atom[i][num_bond[i]] = ends[k][1];
+      num_bond[i]++;
+    }
+    add_partner(i, ends[k][1]);
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMTopology::add_partner(int i, tagint t)
+{
+  for (int k = 0; k < npartner[i]; k++)
+    if (partner[i][k] == t) return;
+  if (npartner[i] >= maxpartner || npartner[i] >= atom->maxspecial) {
+    tagint ti = atom->tag[i];
+    int cap = atom->maxspecial;
+    error->one(FLERR,
+               "Fix fam/topology: atom {} would exceed {} special neighbors; increase "
+               "extra/special/per/atom (read_data or create_box keyword)",
+               ti, cap);
+  }
+  partner[i][npartner[i]++] = t;
+}
+
+void FixFAMTopology::remove_partner(int i, tagint t)
+{
+  int w = 0;
+  for (int k = 0; k < npartner[i]; k++)
+    if (partner[i][k] != t) partner[i][w++] = partner[i][k];
+  npartner[i] = w;
+}
+
+/* ----------------------------------------------------------------------
+   partner lists of the local atoms from the bonds of all ranks
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::build_partners()
+{
+  const int nlocal = atom->nlocal;
+  tagint *tag = atom->tag;
+  std::vector<tagint> mine;
+  for (int i = 0; i < nlocal; i++)
+    for (int m = 0; m < atom->num_bond[i]; m++) {
+      mine.push_back(tag[i]);
+      mine.push_back(atom->bond_atom[i][m]);
+    }
+  int nmine = static_cast<int>(mine.size());
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int ntotal = 0;
+  for (int p = 0; p < nprocs; p++) {
+    displs[p] = ntotal;
+    ntotal += counts[p];
+  }
+  std::vector<tagint> all(MAX(ntotal, 1));
+  MPI_Allgatherv(mine.data(), nmine, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(),
+                 MPI_LMP_TAGINT, world);
+  for (int i = 0; i < nlocal; i++) npartner[i] = 0;
+  for (int n = 0; n < ntotal; n += 2) {
+    int i = local_index(all[n]);
+    if (i >= 0) add_partner(i, all[n + 1]);
+    i = local_index(all[n + 1]);
+    if (i >= 0) add_partner(i, all[n]);
+  }
+  for (int i = 0; i < nlocal; i++) std::sort(partner[i], partner[i] + npartner[i]);
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMTopology::local_index(tagint t) const
+{
+  int j = atom->map(t);
+  return (j >= 0 && j < atom->nlocal) ? j : -1;
+}
+
+int FixFAMTopology::atom_index(tagint t, const char *what) const
+{
+  int j = atom->map(t);
+  if (j < 0)
+    error->one(FLERR,
+               "Fix fam/topology: atom {} ({}) is not known on this rank; ghost atoms must reach "
+               "3 bonds (increase comm_modify cutoff)",
+               t, what);
+  return j;
+}
+
+bool FixFAMTopology::is_wall_tag(tagint t) const
+{
+  return iswall[atom->type[atom_index(t, "configuration atom")]] != 0;
+}
+
+/* ----------------------------------------------------------------------
+   configurations local atom i must store, per kind, canonical, sorted:
+   newton_bond on: those whose 2nd atom is i; off: every one containing i
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::desired_configurations(int i, std::vector<Conf> *out)
+{
+  const tagint ti = atom->tag[i];
+  auto partners = [&](tagint t) {
+    int j = atom_index(t, "bond partner");
+    std::vector<tagint> p(partner[j], partner[j] + npartner[j]);
+    std::sort(p.begin(), p.end());
+    return p;
+  };
+  auto typed = [&](int kind, tagint a, tagint b, tagint c, tagint d) {
+    bool wall = is_wall_tag(a) || is_wall_tag(b) || is_wall_tag(c) || (d && is_wall_tag(d));
+    if (wall && !wallconfig) return;
+    const int *types = kind == 0 ? angletype : (kind == 1 ? dihedraltype : impropertype);
+    out[kind].push_back(make_conf(a, b, c, d, types[wall ? 1 : 0]));
+  };
+
+  for (int k = 0; k < 3; k++) out[k].clear();
+  const std::vector<tagint> pi = partners(ti);
+  const int n = static_cast<int>(pi.size());
+
+  // tees with vertex i
+  for (int x = 0; x < n; x++)
+    for (int y = x + 1; y < n; y++) typed(0, pi[x], ti, pi[y], 0);
+
+  if (force->newton_bond) {
+    for (tagint c : pi) {
+      const std::vector<tagint> pc = partners(c);
+      // torsions a-i-c-d with i < c (i is the 2nd atom)
+      if (ti < c)
+        for (tagint a : pi) {
+          if (a == c) continue;
+          for (tagint d : pc)
+            if (d != ti && d != a) typed(1, a, ti, c, d);
+        }
+      // inversions c(i,b,d) with i the smallest neighbour (i is the 2nd atom)
+      const int m = static_cast<int>(pc.size());
+      for (int x = 0; x < m; x++) {
+        if (pc[x] <= ti) continue;
+        for (int y = x + 1; y < m; y++) typed(2, c, ti, pc[x], pc[y]);
+      }
+    }
+  } else {
+    // inversions centred on i
+    for (int x = 0; x < n; x++)
+      for (int y = x + 1; y < n; y++)
+        for (int z = y + 1; z < n; z++) typed(2, ti, pi[x], pi[y], pi[z]);
+    for (tagint c : pi) {
+      const std::vector<tagint> pc = partners(c);
+      // tees with i at an end
+      for (tagint b : pc) {
+        if (b == ti) continue;
+        tagint a = ti, bb = b;
+        canon_angle(a, bb);
+        typed(0, a, c, bb, 0);
+      }
+      // torsions with i interior: a-i-c-d
+      for (tagint a : pi) {
+        if (a == c) continue;
+        for (tagint d : pc) {
+          if (d == ti || d == a) continue;
+          tagint p = a, q = ti, r = c, s = d;
+          canon_dihedral(p, q, r, s);
+          typed(1, p, q, r, s);
+        }
+      }
+      // torsions with i at an end: i-c-e-d
+      for (tagint e : pc) {
+        if (e == ti) continue;
+        const std::vector<tagint> pe = partners(e);
+        for (tagint d : pe) {
+          if (d == c || d == ti) continue;
+          tagint p = ti, q = c, r = e, s = d;
+          canon_dihedral(p, q, r, s);
+          typed(1, p, q, r, s);
+        }
+      }
+      // inversions centred on a neighbour c containing i
+      std::vector<tagint> others;
+      for (tagint b : pc)
+        if (b != ti) others.push_back(b);
+      const int m = static_cast<int>(others.size());
+      for (int x = 0; x < m; x++)
+        for (int y = x + 1; y < m; y++) {
+          tagint t3[3] = {ti, others[x], others[y]};
+          std::sort(t3, t3 + 3);
+          typed(2, c, t3[0], t3[1], t3[2]);
+        }
+    }
+  }
+  for (int k = 0; k < 3; k++) sort_unique(out[k]);
+}
+
+/* ----------------------------------------------------------------------
+   diff stored against implied configurations on every local atom
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::regenerate(bigint *nadded, bigint *nremoved)
+{
+  const int nlocal = atom->nlocal;
+  std::vector<Conf> want[3];
+  for (int k = 0; k < 3; k++) nadded[k] = nremoved[k] = 0;
+
+  int *num[3] = {atom->num_angle, atom->num_dihedral, atom->num_improper};
+  int **typ[3] = {atom->angle_type, atom->dihedral_type, atom->improper_type};
+  tagint **at[3][4] = {
+      {atom->angle_atom1, atom->angle_atom2, atom->angle_atom3, nullptr},
+      {atom->dihedral_atom1, atom->dihedral_atom2, atom->dihedral_atom3, atom->dihedral_atom4},
+      {atom->improper_atom1, atom->improper_atom2, atom->improper_atom3, atom->improper_atom4}};
+  const int natom[3] = {3, 4, 4};
+  const int cap[3] = {atom->angle_per_atom, atom->dihedral_per_atom, atom->improper_per_atom};
+  const int ntyp[3] = {atom->nangletypes, atom->ndihedraltypes, atom->nimpropertypes};
+  const char *const extra[3] = {"extra/angle/per/atom", "extra/dihedral/per/atom",
+                                "extra/improper/per/atom"};
+
+  for (int i = 0; i < nlocal; i++) {
+    desired_configurations(i, want);
+    for (int k = 0; k < 3; k++) {
+      std::vector<Conf> &des = want[k];
+      std::vector<char> matched(des.size(), 0);
+      const int nold = num[k][i];
+      int w = 0;
+      for (int m = 0; m < nold; m++) {
+        Conf c = make_conf(at[k][0][i][m], at[k][1][i][m], at[k][2][i][m],
+                           natom[k] == 4 ? at[k][3][i][m] : 0, typ[k][i][m]);
+        auto it = std::lower_bound(des.begin(), des.end(), c);
+        size_t pos = it - des.begin();
+        if (it != des.end() && *it == c && !matched[pos]) {
+          matched[pos] = 1;
+          if (w != m) {
+            for (int a = 0; a < natom[k]; a++) at[k][a][i][w] = at[k][a][i][m];
+            typ[k][i][w] = typ[k][i][m];
+            if (ref) ref->copy_slot(k, i, m, w);
+          }
+          w++;
+        } else {
+          nremoved[k]++;
+        }
+      }
+      for (size_t p = 0; p < des.size(); p++) {
+        if (matched[p]) continue;
+        if (w >= cap[k]) {
+          tagint ti = atom->tag[i];
+          int c = cap[k];
+          error->one(FLERR,
+                     "Fix fam/topology: atom {} would exceed {} {}s per atom; increase {} "
+                     "(read_data or create_box keyword)",
+                     ti, c, KINDNAME[k], extra[k]);
+        }
+        if (des[p].type < 1 || des[p].type > ntyp[k]) {
+          int t = des[p].type, nt = ntyp[k];
+          error->one(FLERR, "Fix fam/topology: {} type {} out of range 1-{}", KINDNAME[k], t, nt);
+        }
+        for (int a = 0; a < natom[k]; a++) at[k][a][i][w] = des[p].t[a];
+        typ[k][i][w] = des[p].type;
+        set_reference(k, i, w, des[p]);
+        w++;
+        nadded[k]++;
+      }
+      if (ref)
+        for (int m = w; m < nold; m++) ref->clear_slot(k, i, m);
+      num[k][i] = w;
+    }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   reference values of a new configuration from the current geometry
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::set_reference(int kind, int i, int m, const Conf &c)
+{
+  if (!ref) return;
+  double **x = atom->x;
+  const int na = kind == 0 ? 3 : 4;
+  const double *xp[4];
+  for (int a = 0; a < na; a++)
+    xp[a] = x[domain->closest_image(i, atom_index(c.t[a], "configuration atom"))];
+  double vals[3] = {FAM_UNSET, FAM_UNSET, FAM_UNSET};
+  if (kind == FixFAMReference::ANGLE) {
+    double cs, r13;
+    if (FAMGeom::angle_reference(xp[0], xp[1], xp[2], cs, r13)) {
+      vals[0] = cs;
+      vals[1] = r13;
+    }
+  } else if (kind == FixFAMReference::DIHEDRAL) {
+    double cs, sw;
+    if (FAMGeom::dihedral_reference(xp[0], xp[1], xp[2], xp[3], cs, sw)) vals[0] = cs;
+  } else {
+    double cs[3];
+    bool def[3];
+    FAMGeom::improper_reference(xp[0], xp[1], xp[2], xp[3], cs, def);
+    for (int t = 0; t < 3; t++)
+      if (def[t]) vals[t] = cs[t];
+  }
+  ref->set_slot(kind, i, m, vals);
+}
+
+/* ----------------------------------------------------------------------
+   atom->special of the local atoms from the bond graph, as Special::build()
+   stores it: 1-2, then 1-3 not in 1-2, then 1-4 not in 1-2/1-3 (each
+   section only if the special_bonds weights make LAMMPS store it)
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::rebuild_special()
+{
+  const int nlocal = atom->nlocal;
+  tagint *tag = atom->tag;
+  int **nspecial = atom->nspecial;
+  tagint **special = atom->special;
+  std::vector<tagint> s12, raw13, s13, raw14, s14;
+  auto partners_of = [&](tagint t, std::vector<tagint> &out) {
+    int j = atom_index(t, "special neighbor");
+    out.insert(out.end(), partner[j], partner[j] + npartner[j]);
+  };
+  for (int i = 0; i < nlocal; i++) {
+    s12.assign(partner[i], partner[i] + npartner[i]);
+    sort_unique(s12);
+    raw13.clear();
+    s13.clear();
+    raw14.clear();
+    s14.clear();
+    if (build13) {
+      for (tagint p : s12) partners_of(p, raw13);
+      sort_unique(raw13);
+      for (tagint q : raw13)
+        if (q != tag[i] && !contains(s12, q)) s13.push_back(q);
+      raw13.erase(std::remove(raw13.begin(), raw13.end(), tag[i]), raw13.end());
+    }
+    if (build14) {
+      for (tagint q : raw13) partners_of(q, raw14);
+      sort_unique(raw14);
+      for (tagint r : raw14)
+        if (r != tag[i] && !contains(s12, r) && !contains(s13, r)) s14.push_back(r);
+    }
+    int n12 = s12.size(), n13 = s13.size(), n14 = s14.size();
+    int total = n12 + n13 + n14;
+    if (total > atom->maxspecial) {
+      tagint ti = tag[i];
+      int cap = atom->maxspecial;
+      error->one(FLERR,
+                 "Fix fam/topology: atom {} needs {} special neighbors (1-2, 1-3, 1-4) but "
+                 "only {} fit; increase extra/special/per/atom (read_data or create_box keyword)",
+                 ti, total, cap);
+    }
+    int n = 0;
+    for (tagint t : s12) special[i][n++] = t;
+    for (tagint t : s13) special[i][n++] = t;
+    for (tagint t : s14) special[i][n++] = t;
+    nspecial[i][0] = n12;
+    nspecial[i][1] = n12 + n13;
+    nspecial[i][2] = n12 + n13 + n14;
+  }
+}
+
+/* ----------------------------------------------------------------------
+   global counts (atom->nbonds etc.), output vector, coordination numbers
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::recount()
+{
+  const int nlocal = atom->nlocal;
+  tagint *tag = atom->tag;
+  int *type = atom->type;
+  bigint loc[6] = {0, 0, 0, 0, 0, 0}, tot[6];
+  for (int i = 0; i < nlocal; i++) {
+    loc[0] += atom->num_bond[i];
+    loc[1] += atom->num_angle[i];
+    loc[2] += atom->num_dihedral[i];
+    loc[3] += atom->num_improper[i];
+    int nagg = 0;
+    const bool wi = iswall[type[i]];
+    for (int k = 0; k < npartner[i]; k++) {
+      const bool wj = is_wall_tag(partner[i][k]);
+      if (!wi && !wj) nagg++;
+      if (tag[i] < partner[i][k]) {
+        if (!wi && !wj) loc[4]++;
+        else if (wi != wj) loc[5]++;
+      }
+    }
+    coord[i] = nagg;
+  }
+  MPI_Allreduce(loc, tot, 6, MPI_LMP_BIGINT, MPI_SUM, world);
+  if (!force->newton_bond) {
+    tot[0] /= 2;
+    tot[1] /= 3;
+    tot[2] /= 4;
+    tot[3] /= 4;
+  }
+  atom->nbonds = tot[0];
+  atom->nangles = tot[1];
+  atom->ndihedrals = tot[2];
+  atom->nimpropers = tot[3];
+  outvec[0] = nbroken;
+  outvec[1] = nformed;
+  for (int k = 0; k < 6; k++) outvec[2 + k] = tot[k];
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixFAMTopology::compute_vector(int n)
+{
+  return outvec[n];
+}
+
+/* ---------------------------------------------------------------------- */
+
+int FixFAMTopology::pack_forward_comm(int n, int *list, double *buf, int, int *)
+{
+  int m = 0;
+  for (int ii = 0; ii < n; ii++) {
+    int j = list[ii];
+    buf[m++] = npartner[j];
+    for (int k = 0; k < maxpartner; k++) buf[m++] = k < npartner[j] ? ubuf(partner[j][k]).d : 0.0;
+  }
+  return m;
+}
+
+void FixFAMTopology::unpack_forward_comm(int n, int first, double *buf)
+{
+  int m = 0;
+  for (int i = first; i < first + n; i++) {
+    npartner[i] = static_cast<int>(buf[m++]);
+    for (int k = 0; k < maxpartner; k++) {
+      tagint t = static_cast<tagint>(ubuf(buf[m++]).i);
+      if (k < npartner[i]) partner[i][k] = t;
+    }
+  }
+}
+
+/* ---------------------------------------------------------------------- */
+
+double FixFAMTopology::memory_usage()
+{
+  double bytes = (double) atom->nmax * sizeof(int);
+  bytes += (double) atom->nmax * maxpartner * sizeof(tagint);
+  bytes += (double) atom->nmax * sizeof(double);
+  return bytes;
+}
+
+void FixFAMTopology::grow_arrays(int nmax)
+{
+  memory->grow(npartner, nmax, "fam/topology:npartner");
+  memory->grow(partner, nmax, maxpartner, "fam/topology:partner");
+  memory->grow(coord, nmax, "fam/topology:coord");
+  vector_atom = coord;
+}
+
+void FixFAMTopology::copy_arrays(int i, int j, int)
+{
+  npartner[j] = npartner[i];
+  for (int k = 0; k < npartner[i]; k++) partner[j][k] = partner[i][k];
+  coord[j] = coord[i];
+}
+
+void FixFAMTopology::set_arrays(int i)
+{
+  npartner[i] = 0;
+  coord[i] = 0.0;
+}
+
+int FixFAMTopology::pack_exchange(int i, double *buf)
+{
+  int m = 0;
+  buf[m++] = npartner[i];
+  for (int k = 0; k < npartner[i]; k++) buf[m++] = ubuf(partner[i][k]).d;
+  buf[m++] = coord[i];
+  return m;
+}
+
+int FixFAMTopology::unpack_exchange(int nlocal, double *buf)
+{
+  int m = 0;
+  npartner[nlocal] = static_cast<int>(buf[m++]);
+  for (int k = 0; k < npartner[nlocal]; k++)
+    partner[nlocal][k] = static_cast<tagint>(ubuf(buf[m++]).i);
+  coord[nlocal] = buf[m++];
+  return m;
+}
+
+/* ----------------------------------------------------------------------
+   restart: the cumulative counters (per-atom state is rebuilt from the
+   bonds at every setup and needs no restart data)
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::write_restart(FILE *fp)
+{
+  if (me == 0) {
+    double list[3] = {2.0, static_cast<double>(nbroken), static_cast<double>(nformed)};
+    int size = 3 * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), 3, fp);
+  }
+}
+
+void FixFAMTopology::restart(char *buf)
+{
+  auto list = reinterpret_cast<double *>(buf);
+  if (static_cast<int>(list[0]) != 2)
+    error->all(FLERR, "Fix fam/topology: incompatible restart data");
+  nbroken = static_cast<bigint>(list[1]);
+  nformed = static_cast<bigint>(list[2]);
+  outvec[0] = nbroken;
+  outvec[1] = nformed;
+}

@@ -1,0 +1,120 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   FAM for LAMMPS: fix fam/topology.
+
+   Bonds break when stretched past y_cr of their type and form when two
+   unbonded particles come within r0 of the bond type declared for their
+   atom-type pair.  After every step with events, the tees (angles),
+   torsions (dihedrals) and inversions (impropers) implied by the bond
+   graph are regenerated: configurations no longer implied are removed,
+   new ones are added in canonical orientation (docs/architecture.md) with
+   reference values from the current geometry (FixFAMReference), survivors
+   are left untouched.  atom->special is kept consistent with the bonds.
+
+   Events are found on every rank, gathered on all ranks, sorted and
+   deduplicated and then applied identically everywhere, so the event
+   sequence does not depend on the number of ranks or on newton_bond.
+
+   The fix owns a per-atom list of bond partners (tags), migrated with the
+   atoms and forward-communicated to ghosts; it is rebuilt from the bonds
+   at every setup (the bonds are the truth).  See docs/styles/fix_fam_topology.md.
+------------------------------------------------------------------------- */
+
+#ifdef FIX_CLASS
+// clang-format off
+FixStyle(fam/topology,FixFAMTopology);
+// clang-format on
+#else
+
+#ifndef LMP_FIX_FAM_TOPOLOGY_H
+#define LMP_FIX_FAM_TOPOLOGY_H
+
+#include "fix.h"
+
+#include <array>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+class FixFAMTopology : public Fix {
+ public:
+  FixFAMTopology(class LAMMPS *, int, char **);
+  ~FixFAMTopology() override;
+  int setmask() override;
+  void post_constructor() override;
+  void init() override;
+  void init_list(int, class NeighList *) override;
+  void setup_pre_neighbor() override;
+  void pre_neighbor() override;
+  void post_integrate() override;
+  double compute_vector(int) override;
+
+  int pack_forward_comm(int, int *, double *, int, int *) override;
+  void unpack_forward_comm(int, int, double *) override;
+
+  double memory_usage() override;
+  void grow_arrays(int) override;
+  void copy_arrays(int, int, int) override;
+  void set_arrays(int) override;
+  int pack_exchange(int, double *) override;
+  int unpack_exchange(int, double *) override;
+  void write_restart(FILE *) override;
+  void restart(char *) override;
+
+  // one configuration: up to 4 tags (unused = 0) and its type
+  struct Conf {
+    std::array<tagint, 4> t;
+    int type;
+    bool operator<(const Conf &o) const { return t < o.t || (t == o.t && type < o.type); }
+    bool operator==(const Conf &o) const { return t == o.t && type == o.type; }
+  };
+
+ private:
+  int me, nprocs;
+  int breakflag, createflag, wallconfig;
+  int **bondtype_of;     // [itype][jtype] -> bond type created on contact (0: none)
+  int *iswall;           // [itype] 1 if wall type
+  int angletype[2], dihedraltype[2], impropertype[2];    // [0] aggregate, [1] with wall
+  std::vector<std::array<int, 3>> bondtype_args;        // user bondtypes triples
+  std::vector<int> walltype_args;
+
+  double *ycr, *r0;      // per bond type, from bond_style fam
+  double ycr_max;
+  int build13, build14;  // which special sections LAMMPS builds for this special_bonds
+
+  class NeighList *list;
+  class FixFAMReference *ref;
+
+  // per-atom state
+  int maxpartner;        // capacity of partner lists (atom->maxspecial)
+  int *npartner;         // # of bond partners
+  tagint **partner;      // tags of bond partners
+  double *coord;         // # of aggregate-aggregate bonds (per-atom output)
+  int partners_valid;
+
+  // counters and cached output
+  bigint nbroken, nformed;
+  double outvec[8];
+  bigint nchanged_setup[3];
+
+  void allocate_peratom();
+  void destroy_peratom();
+  void build_partners();
+  int local_index(tagint) const;
+  int atom_index(tagint, const char *) const;
+  bool is_wall_tag(tagint) const;
+  void find_events(std::vector<tagint> &);
+  void apply_break(tagint, tagint);
+  void apply_create(tagint, tagint, int);
+  void add_partner(int, tagint);
+  void remove_partner(int, tagint);
+  void desired_configurations(int, std::vector<Conf> *);
+  void regenerate(bigint *nadded, bigint *nremoved);
+  void rebuild_special();
+  void recount();
+  void set_reference(int kind, int i, int m, const Conf &);
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

@@ -1,0 +1,42 @@
+/* -*- c++ -*- ----------------------------------------------------------
+   FAM for LAMMPS: improper_style fam (three-term cos^2 inversion, Eq. 21, switched near collinear tees)
+   Per-interaction references in FixFAMReference; see docs/styles/improper_fam.md.
+------------------------------------------------------------------------- */
+
+#ifdef IMPROPER_CLASS
+// clang-format off
+ImproperStyle(fam,ImproperFAM);
+// clang-format on
+#else
+
+#ifndef LMP_IMPROPER_FAM_H
+#define LMP_IMPROPER_FAM_H
+
+#include "improper.h"
+
+namespace LAMMPS_NS {
+
+class ImproperFAM : public Improper {
+ public:
+  ImproperFAM(class LAMMPS *);
+  ~ImproperFAM() override;
+  void compute(int, int) override;
+  void coeff(int, char **) override;
+  void init() override;
+  void init_style() override;
+  void write_restart(FILE *) override;
+  void read_restart(FILE *) override;
+  void write_data(FILE *) override;
+  void *extract(const char *, int &) override;
+
+ protected:
+  double *k_p;
+  class FixFAMReference *fixref;
+
+  virtual void allocate();
+};
+
+}    // namespace LAMMPS_NS
+
+#endif
+#endif

@@ -1,0 +1,252 @@
+"""Campaigns: config, store, statistics, figures; resumability under SIGKILL; 1 rank == 2 ranks.
+
+The integration tests run real impacts through the impact deck (inputs/impact.in, or the deck
+named by FAM_IMPACT_DECK) with a tiny config: small aggregates, short runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fam.campaign.config import CampaignConfig, orientation_seed
+from fam.campaign.stats import group_stats
+from fam.campaign.store import VOLATILE, ResultStore
+from fam.lmp import subprocess_env
+
+ROOT = Path(__file__).resolve().parents[1]
+DECK = Path(os.environ.get("FAM_IMPACT_DECK") or ROOT / "inputs" / "impact.in")
+
+# tiny campaign: one case, two speeds, one small aggregate, three orientations = 6 impacts
+TINY_CASE = 6
+TINY_N = 8
+TINY_VELOCITIES = [2.0, 20.0, 150.0]
+TINY_ORIENTATIONS = 3
+TINY_DECK = {"tmax": 1.0}
+
+
+# --------------------------------------------------------------------------- pure units
+
+def test_config_tasks_keys_and_seeds():
+    cfg = CampaignConfig.from_dict({
+        "name": "t", "cases": [1, 6], "velocities": [1, 10, 100],
+        "aggregates": ["a.data", "b.data"], "orientations": 4, "seed": 7,
+        "deck": {"tmax": 5}, "velocity_deck": {"1": {"tmax": 50}}})
+    tasks = cfg.tasks()
+    assert len(tasks) == 2 * 3 * 2 * 4
+    assert len({t.key for t in tasks}) == len(tasks)
+    assert [t.index for t in tasks] == list(range(len(tasks)))
+    # the orientation seed depends on (master seed, aggregate, orientation) only
+    by = {(t.case, t.U, t.agg_index, t.orientation): t for t in tasks}
+    assert by[(1, 1.0, 1, 3)].seed == by[(6, 100.0, 1, 3)].seed == orientation_seed(7, 1, 3)
+    assert len({t.seed for t in tasks}) == 2 * 4
+    assert all(1 <= t.seed <= 899999999 for t in tasks)
+    assert by[(1, 1.0, 0, 0)].deck == {"tmax": 50} and by[(1, 10.0, 0, 0)].deck == {"tmax": 5}
+    # the same config gives the same tasks; another master seed other seeds and keys
+    assert [t.key for t in CampaignConfig.from_dict(cfg.raw).tasks()] == [t.key for t in tasks]
+    other = CampaignConfig.from_dict({**cfg.raw, "seed": 8}).tasks()
+    assert not {t.key for t in other} & {t.key for t in tasks}
+    with pytest.raises(ValueError, match="missing"):
+        CampaignConfig.from_dict({"cases": [1]})
+    with pytest.raises(ValueError, match="duplicate"):
+        CampaignConfig.from_dict({**cfg.raw, "cases": [1, 1]}).tasks()
+
+
+def _row(key, case=1, U=10.0, rg=5.0, rg0=10.0, zr=1.0, regime="unchanged", **kw):
+    r = {"task_key": key, "campaign": "t", "case_id": case, "U": U, "rg_mean": rg, "rg0": rg0,
+         "zeta_ratio": zr, "regime": regime, "n_fragments": 1, "n_rebound": 0,
+         "fragment_sizes": [3], "observables": {"x": [1, 2]}, "run_time": 0.5, "rank": 0}
+    r.update(kw)
+    return r
+
+
+def test_store_exactly_once_and_export(tmp_path):
+    db = tmp_path / "s.sqlite"
+    with ResultStore(db) as st:
+        assert st.insert(_row("a")) is True
+        assert st.insert(_row("a", rg=99.0)) is False           # second copy refused
+        assert st.insert(_row("b", U=20.0)) is True
+        assert st.count() == 2 and st.done_keys() == {"a", "b"}
+        rows = st.rows()
+        assert rows[0]["rg_mean"] == 5.0 and rows[0]["observables"] == {"x": [1, 2]}
+        assert "run_time" not in st.rows(volatile=False)[0]
+        csv_path = st.export_csv(tmp_path / "s.csv")
+    assert sqlite3.connect(db).execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    lines = csv_path.read_text().splitlines()
+    assert len(lines) == 3 and lines[0].startswith("task_key,campaign")
+    assert set(VOLATILE) <= set(lines[0].split(","))
+
+
+def test_group_stats_known_values():
+    rows = [_row("a", rg=4.0, rg0=10.0, zr=1.0, regime="unchanged"),
+            _row("b", rg=6.0, rg0=10.0, zr=0.5, regime="fragmented", n_rebound=2),
+            _row("c", U=50.0, rg=1.0, rg0=8.0, zr=0.2, regime="fragmented"),
+            _row("d", U=50.0, rg=3.0, rg0=12.0, zr=0.4, regime="restructured")]
+    s = group_stats(rows)
+    assert [(x["case"], x["U"], x["n"]) for x in s] == [(1, 10.0, 2), (1, 50.0, 2)]
+    assert s[0]["rg_ratio"] == pytest.approx(0.5) and s[0]["rg_ratio_std"] == pytest.approx(0.1)
+    assert s[0]["zeta_ratio"] == pytest.approx(0.75)
+    assert s[0]["zeta_ratio_std"] == pytest.approx(0.25)
+    assert s[0]["frac_fragmented"] == 0.5 and s[0]["frac_rebound"] == 0.5
+    assert s[1]["rg_ratio"] == pytest.approx(2.0 / 10.0)          # mean(rg) / mean(rg0)
+    assert s[1]["frac_restructured"] == 0.5
+
+
+def test_figures_from_a_store(tmp_path):
+    from fam.figures import make_figures
+
+    db = tmp_path / "f.sqlite"
+    rng = np.random.default_rng(0)
+    with ResultStore(db) as st:
+        for case in (1, 2, 3, 10):
+            for U in (1.0, 10.0, 100.0):
+                for k in range(3):
+                    st.insert(_row(f"{case}-{U}-{k}", case=case, U=U, rg=rng.uniform(1, 10),
+                                   zr=rng.uniform(0.2, 1.2),
+                                   regime=("unchanged", "restructured", "fragmented")[k]))
+    files = make_figures(db, tmp_path / "figs", verbose=False)
+    names = {p.name for p in files}
+    # figs 4-7 and 9 have some of their cases; fig 8 (cases 6, 7, 8, 10) too (case 10)
+    for n in ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "regime_map"):
+        assert {f"{n}.png", f"{n}.pdf"} <= names
+    assert all(p.stat().st_size > 1000 for p in files)
+
+
+# --------------------------------------------------------------------------- integration
+
+def _deck_ready() -> str | None:
+    if not DECK.is_file():
+        return f"impact deck {DECK} not written yet"
+    try:
+        from fam.lmp import new_lammps
+
+        new_lammps().close()
+    except Exception as exc:  # noqa: BLE001
+        return f"FAM plugin not usable: {exc}"
+    return None
+
+
+needs_deck = pytest.mark.skipif(_deck_ready() is not None, reason=str(_deck_ready()))
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """A tiny campaign config (and its aggregate) plus an uninterrupted serial reference run."""
+    from fam.aggregate.population import case_dp_df, write_population
+
+    base = tmp_path_factory.mktemp("campaign")
+    dp, df = case_dp_df(TINY_CASE)
+    write_population(base / "pop", TINY_N, dp, df, count=1, seed=3)
+    cfg = {"name": "tiny", "cases": [TINY_CASE], "velocities": TINY_VELOCITIES,
+           "aggregates": [str(base / "pop" / "agg_00.data")],
+           "orientations": TINY_ORIENTATIONS, "seed": 11, "deck": TINY_DECK}
+    path = base / "tiny.json"
+    path.write_text(json.dumps(cfg))
+    ref = base / "ref.sqlite"
+    t0 = time.perf_counter()
+    proc = _campaign(path, ref)
+    elapsed = time.perf_counter() - t0
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return {"config": path, "ref": ref, "base": base, "elapsed": elapsed,
+            "n": len(TINY_VELOCITIES) * TINY_ORIENTATIONS}
+
+
+def _campaign(cfg: Path, db: Path, extra=(), wait=True):
+    argv = [sys.executable, "-m", "fam.cli", "campaign", str(cfg), "--db", str(db), "--quiet",
+            *extra]
+    if not wait:
+        return subprocess.Popen(argv, cwd=ROOT, env=subprocess_env(), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.run(argv, cwd=ROOT, env=subprocess_env(), capture_output=True, text=True,
+                          timeout=300)
+
+
+def _stable_rows(db: Path) -> list[dict]:
+    with ResultStore(db) as st:
+        return st.rows(volatile=False)
+
+
+@needs_deck
+def test_reference_run_is_complete_and_physical(tiny):
+    rows = _stable_rows(tiny["ref"])
+    assert len(rows) == tiny["n"]
+    for r in rows:
+        assert r["n_particles"] == TINY_N
+        assert sum(r["fragment_sizes"]) == TINY_N
+        assert r["regime"] in ("unchanged", "restructured", "fragmented")
+        assert r["lammps_version"]
+        assert r["rg0"] > 0 and r["zeta0"] > 0
+        # analysis bond bookkeeping agrees with itself: final = initial - broken + formed
+        assert round(r["zeta"] * TINY_N / 2) == round(r["zeta0"] * TINY_N / 2) \
+            - r["bonds_broken"] + r["bonds_formed"]
+
+
+@needs_deck
+def test_driver_results_do_not_depend_on_history(tiny):
+    """One instance with `clear` between impacts gives what a fresh instance gives."""
+    from fam.campaign.driver import ImpactRunner
+
+    tasks = CampaignConfig.load(tiny["config"]).tasks()
+    ref = {r["task_key"]: r for r in _stable_rows(tiny["ref"])}
+    runner = ImpactRunner(tiny["base"] / "hist")
+    try:
+        for t in (tasks[-1], tasks[0]):     # another order than the reference run
+            row = runner.run(t)
+            row["campaign"] = "tiny"
+            got = {k: v for k, v in row.items() if k not in VOLATILE}
+            want = ref[t.key]
+            assert json.loads(json.dumps(got["observables"])) == want["observables"]
+            for k in ("n_fragments", "rg_mean", "zeta", "regime", "seed"):
+                assert got[k] == want[k]
+    finally:
+        runner.close()
+
+
+@needs_deck
+def test_sigkill_at_random_moments_then_resume(tiny):
+    db = tiny["base"] / "killed.sqlite"
+    rng = random.Random(1234)
+    kills = 0
+    for _attempt in range(12):
+        proc = _campaign(tiny["config"], db, wait=False)
+        delay = rng.uniform(0.2, max(0.5, tiny["elapsed"] * 0.8))
+        try:
+            proc.wait(timeout=delay)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            kills += 1
+            continue
+        assert proc.returncode == 0, proc.stderr.read()[-3000:]
+        break
+    else:
+        proc = _campaign(tiny["config"], db)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    assert kills >= 1
+    con = sqlite3.connect(db)
+    assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    keys = [k for (k,) in con.execute("SELECT task_key FROM impacts")]
+    con.close()
+    assert len(keys) == len(set(keys)) == tiny["n"]
+    assert _stable_rows(db) == _stable_rows(tiny["ref"])
+
+
+@needs_deck
+def test_two_ranks_give_the_rows_of_one_rank(tiny, mpi):
+    db = tiny["base"] / "mpi2.sqlite"
+    mpi.run(2, [sys.executable, "-m", "fam.cli", "campaign", str(tiny["config"]), "--db",
+                str(db), "--quiet"], cwd=ROOT, timeout=300)
+    with ResultStore(db) as st:
+        ranks = {r["rank"] for r in st.rows()}
+    assert ranks == {0, 1}                   # both ranks computed impacts
+    assert _stable_rows(db) == _stable_rows(tiny["ref"])

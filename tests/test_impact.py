@@ -1,0 +1,266 @@
+"""inputs/impact.in: real impacts of the bundled 40-particle aggregate, a primary particle on
+the wall against the critical speed derived from fam.params, bad input, and the end criterion.
+
+Every run is the ``lmp`` binary on the deck (as users run it), in a temporary folder.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+from scipy import stats
+
+from conftest import ROOT, run_lmp
+from fam import params as P
+from fam.datafile import DataFile, read_data, write_data
+
+DECK = ROOT / "inputs" / "impact.in"
+AGG = ROOT / "inputs" / "aggregates" / "default.data"
+
+pytestmark = pytest.mark.skipif(not AGG.exists(), reason="bundled aggregate missing")
+
+
+def _styles_available() -> bool:
+    try:
+        from fam.lmp import new_lammps
+        new_lammps().close()
+        return True
+    except Exception:
+        return False
+
+
+needs_plugin = pytest.mark.skipif(not _styles_available(), reason="FAM plugin not built")
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("impact")
+
+
+_cache: dict = {}
+
+
+def impact(workdir: Path, check=True, **var):
+    """Run the deck with ``-var`` settings; returns (process, out folder, summary or None)."""
+    var = {"fam_root": ROOT, **var}
+    key = tuple(sorted((k, str(v)) for k, v in var.items()))
+    if key in _cache and check:
+        return _cache[key]
+    name = "_".join(f"{k}{v}" for k, v in sorted(var.items()) if k not in ("fam_root", "agg"))
+    out = workdir / (name.replace("/", "_").replace(".", "p") or "default")
+    var.setdefault("out", out)
+    proc = run_lmp(DECK, variables=var, cwd=workdir, timeout=600, check=check)
+    summary = None
+    f = Path(var["out"]) / "summary.json"
+    if proc.returncode == 0:
+        summary = json.loads(f.read_text())
+    res = (proc, Path(var["out"]), summary)
+    if check:
+        _cache[key] = res
+    return res
+
+
+def fragments(data: DataFile) -> list[int]:
+    """Sizes (descending) of connected components of the aggregate-aggregate bond graph."""
+    agg = {int(i) for i, t in zip(data.ids, data.types) if t == 1}
+    g = nx.Graph()
+    g.add_nodes_from(agg)
+    g.add_edges_from((a, b) for t, a, b in data.bonds() if a in agg and b in agg)
+    return sorted((len(c) for c in nx.connected_components(g)), reverse=True)
+
+
+def observables(out: Path) -> dict:
+    d = read_data(out / "final.data")
+    agg = d.types == 1
+    ids_agg = {int(i) for i in d.ids[agg]}
+    pp = [(a, b) for t, a, b in d.bonds() if a in ids_agg and b in ids_agg]
+    pw = [(a, b) for t, a, b in d.bonds() if (a in ids_agg) != (b in ids_agg)]
+    return {"fragments": fragments(d), "zeta": 2 * len(pp) / agg.sum(), "wall_bonds": len(pw)}
+
+
+# ---------------------------------------------------------------- orientation (pure Python)
+def deck_quaternion(seed: int) -> np.ndarray:
+    """Python mirror of the deck's LCG + Shoemake quaternion (w >= 0)."""
+    M = 2147483647
+    x = (abs(round(seed)) * 7919 + 12345) % M or 1
+    for _ in range(12):
+        x = 16807 * x % M
+    u = []
+    for _ in range(3):
+        u.append(x / M)
+        x = 16807 * x % M
+    u1, u2, u3 = u
+    q = np.array([math.sqrt(u1) * math.cos(2 * math.pi * u3),
+                  math.sqrt(1 - u1) * math.sin(2 * math.pi * u2),
+                  math.sqrt(1 - u1) * math.cos(2 * math.pi * u2),
+                  math.sqrt(u1) * math.sin(2 * math.pi * u3)])
+    return q if q[0] >= 0 else -q
+
+
+def test_orientations_are_uniform():
+    """The deck's seeded rotations are uniform over SO(3): the rotated z axis is uniform on
+    the sphere (cos polar angle and azimuth uniform) and the rotation angle follows
+    (1 - cos theta)/pi."""
+    zs, angles = [], []
+    for s in range(1, 3001):
+        w, x, y, z = deck_quaternion(s)
+        zs.append([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+        angles.append(2 * math.acos(min(1.0, w)))
+    zs = np.array(zs)
+    assert stats.kstest(zs[:, 2], stats.uniform(-1, 2).cdf).pvalue > 1e-3
+    phi = np.arctan2(zs[:, 1], zs[:, 0])
+    assert stats.kstest(phi, stats.uniform(-math.pi, 2 * math.pi).cdf).pvalue > 1e-3
+    cdf = lambda t: (t - np.sin(t)) / math.pi  # noqa: E731  Haar measure of the angle
+    assert stats.kstest(np.array(angles), cdf).pvalue > 1e-3
+
+
+# ---------------------------------------------------------------- impacts of the aggregate
+@needs_plugin
+def test_slow_impact_no_breakage(workdir):
+    proc, out, s = impact(workdir, U=0.1)  # default case 10
+    assert s["case"] == 10 and s["settled"] == 1
+    assert s["bonds_broken"] == 0
+    assert s["n_fragments"] == 1
+    ob = observables(out)
+    assert ob["fragments"] == [40]
+    assert ob["wall_bonds"] >= 1  # it deposits
+    # placement: gap d_p/2 between the lowest sphere and the wall tops, wall covers footprint
+    ini = read_data(out / "initial.data")
+    p = P.case_params(10)
+    dp, ds = p.d_p * 1e9, p.d_s * 1e9
+    agg, wall = ini.x[ini.types == 1], ini.x[ini.types == 2]
+    assert agg[:, 2].min() - dp / 2 - (wall[:, 2].max() + ds / 2) == pytest.approx(dp / 2)
+    assert np.allclose(wall[:, 2], 0.0)
+    for d in (0, 1):
+        assert wall[:, d].min() < agg[:, d].min() - dp / 2
+        assert wall[:, d].max() > agg[:, d].max() + dp / 2
+    nn = np.sort(np.linalg.norm(wall[:50, None, :] - wall[None, :, :], axis=2), axis=1)[:, 1]
+    assert np.allclose(nn, ds)  # touching wall spheres
+    assert set(ini.mol[ini.types == 2]) == {2} and set(ini.mol[ini.types == 1]) == {1}
+    assert np.allclose(ini.velocities[ini.types == 1], [0, 0, -0.1])
+    # frozen wall
+    fin = read_data(out / "final.data")
+    assert np.array_equal(fin.x[fin.types == 2], ini.x[ini.types == 2])
+    # orientation as documented
+    assert np.allclose(s["quaternion"], deck_quaternion(1), atol=1e-12)
+
+
+@needs_plugin
+def test_fast_impact_fragments(workdir):
+    proc, out, s = impact(workdir, U=200, case=1)
+    ob = observables(out)
+    assert s["n_fragments"] == len(ob["fragments"])
+    assert len(ob["fragments"]) >= 10, ob
+    assert max(ob["fragments"]) < 20
+    assert s["bonds_broken"] > 39
+    # rescaled to case 1's d_p = 5 nm
+    assert s["d_p"] == pytest.approx(5.0)
+
+
+@needs_plugin
+def test_broken_bonds_grow_with_speed(workdir):
+    speeds = (5, 50, 100, 200)
+    broken = [impact(workdir, U=u, case=1)[2]["bonds_broken"] for u in speeds]
+    assert broken[0] == 0
+    assert all(a <= b for a, b in zip(broken, broken[1:])), broken
+    assert broken[-1] > broken[1] > 0, broken
+
+
+# ---------------------------------------------------------------- one primary particle
+def monomer_file(path: Path, p) -> Path:
+    dp = p.d_p * 1e9
+    write_data(path, DataFile(
+        ids=np.array([1]), mol=np.array([1]), types=np.array([1]), x=np.zeros((1, 3)),
+        box=np.array([[-dp, dp]] * 3), masses={1: p.mass * 1e21, 2: p.mass * 1e21 / 64},
+        counts={"atom types": 2, "bond types": 2, "angle types": 2, "dihedral types": 2,
+                "improper types": 2},
+        extra={"extra bond per atom": 8, "extra angle per atom": 30,
+               "extra dihedral per atom": 60, "extra improper per atom": 30,
+               "extra special per atom": 30}))
+    return path
+
+
+@needs_plugin
+@pytest.mark.parametrize("factor", [0.9, 1.1])
+def test_primary_particle_critical_speed(workdir, factor):
+    """A sphere dropped head-on on one wall sphere (case 10, variant A): its single wall bond
+    (stiffness k_ps, damping f_ps, critical stretch y_cr,ps - r0_ps) holds it below
+    v_cr = omega delta exp(zeta (pi + arccos zeta)/sqrt(1 - zeta^2)) and lets it go above.
+    v_cr is derived here from fam.params quantities (and checked against
+    CaseParams.critical_speed, itself checked against an ODE solution in test_params)."""
+    p = P.case_params(10)
+    omega = math.sqrt(p.k_ps / p.mass)
+    zeta = p.f_ps / (2 * math.sqrt(p.k_ps * p.mass))
+    delta = p.y_cr_ps - p.r0_ps
+    v_cr = omega * delta * math.exp(zeta * (math.pi + math.acos(zeta)) / math.sqrt(1 - zeta ** 2))
+    assert v_cr == pytest.approx(p.critical_speed(), rel=1e-12)
+    f = monomer_file(workdir / "monomer.data", p)
+    U = factor * v_cr
+    proc, out, s = impact(workdir, U=f"{U:.6f}", agg=f, wall_shift=0, window=3)
+    fin = read_data(out / "final.data")
+    k = int(np.flatnonzero(fin.types == 1)[0])
+    if factor < 1:
+        assert s["bonds_broken"] == 0 and s["wall_bonds_final"] == 1
+        assert fin.x[k, 2] == pytest.approx(p.r0_ps * 1e9, abs=0.05)  # at rest on the bond
+    else:
+        assert s["bonds_formed"] == 1 and s["bonds_broken"] == 1 and s["wall_bonds_final"] == 0
+        assert fin.velocities[k, 2] > 0  # leaves the wall
+
+
+# ---------------------------------------------------------------- bad input
+def _two_particles(path: Path, bond_types: int):
+    write_data(path, DataFile(
+        ids=np.array([1, 2]), mol=np.array([1, 1]), types=np.array([1, 1]),
+        x=np.array([[0, 0, 0], [20.0, 0, 0]]), box=np.array([[-30, 30]] * 3),
+        masses={1: 10.89085453, 2: 0.17},
+        counts={"atom types": 2, "bond types": bond_types, "angle types": 0,
+                "dihedral types": 0, "improper types": 0}))
+    return path
+
+
+@needs_plugin
+@pytest.mark.parametrize("bad,message", [
+    ({"agg": "/nonexistent/agg.data"}, "aggregate file"),
+    ({"case": 13}, "unknown case"),
+    ({"U": 0}, "must be > 0"),
+    ({"U": -5}, "must be > 0"),
+    ({"gap_dp": -0.3}, "overlaps the wall"),
+    ({"agg": "NOBONDS"}, "no bonds"),
+    ({"agg": "NOBONDTYPES"}, "declares no bonds"),
+    ({"angle": 90}, "angle"),
+])
+def test_bad_input(workdir, bad, message):
+    bad = dict(bad)
+    if bad.get("agg") == "NOBONDS":
+        bad["agg"] = _two_particles(workdir / "nobonds.data", 2)
+    elif bad.get("agg") == "NOBONDTYPES":
+        bad["agg"] = _two_particles(workdir / "nobondtypes.data", 0)
+    out = workdir / f"bad_{abs(hash(str(bad)))}"
+    proc, _, s = impact(workdir, check=False, out=out, **bad)
+    assert proc.returncode != 0
+    assert "FAM ERROR" in proc.stdout + proc.stderr and message in proc.stdout, proc.stdout[-2000:]
+    assert not out.exists()  # nothing written
+
+
+# ---------------------------------------------------------------- end criterion
+@needs_plugin
+def test_doubling_time_changes_nothing(workdir):
+    """A small campaign (case 1, U = 5 and 50 m/s, two orientations): running at least twice
+    the simulated time of the end criterion changes no reported observable."""
+    for U in (5, 50):
+        for seed in (1, 2):
+            _, out1, s1 = impact(workdir, U=U, case=1, seed=seed)
+            assert s1["settled"] == 1
+            _, out2, s2 = impact(workdir, U=U, case=1, seed=seed,
+                                 tmin=f"{2 * s1['t_simulated']:.6f}")
+            assert s2["t_simulated"] >= 2 * s1["t_simulated"] - 1e-9
+            for key in ("bonds_broken", "bonds_formed", "n_fragments", "bonds_final",
+                        "wall_bonds_final"):
+                assert s1[key] == s2[key], (U, seed, key, s1[key], s2[key])
+            o1, o2 = observables(out1), observables(out2)
+            assert o1 == o2

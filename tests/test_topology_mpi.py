@@ -1,0 +1,108 @@
+"""fix fam/topology in parallel (engineer C): the same topology events and the same final
+state with 1, 2 and 3 MPI ranks and newton_bond on and off.
+
+Two random aggregates collide head-on at 2 x 150 m/s: bonds form on contact and the impact
+fragments them.  Every run prints the cumulative broken/formed counters at every step (the
+event sequence) and writes its final state; all runs must agree exactly on the event
+sequence and the final bond/angle/dihedral/improper sets, and to round-off on positions.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import topology_util as tu
+from conftest import run_lmp
+from fam.datafile import read_data
+
+NSTEPS = 1500
+
+
+def two_aggregates(tmp_path):
+    xa, ba = tu.random_aggregate(9, seed=31)
+    xb, bb = tu.random_aggregate(9, seed=32)
+    # A on the left, B on the right, 1 nm gap along x
+    xa = xa - xa.mean(axis=0)
+    xb = xb - xb.mean(axis=0)
+    shift = xa[:, 0].max() - xb[:, 0].min() + tu.D_P + 1.0
+    xb[:, 0] += shift
+    x = np.vstack([xa, xb])
+    n = len(xa)
+    bonds = ba + [(a + n, b + n) for a, b in bb]
+    v = np.zeros_like(x)
+    v[:n, 0] = 150.0
+    v[n:, 0] = -150.0
+    # keep nearby pairs clear of the thresholds (no knife-edge events at step 1)
+    assert tu.margin_ok(x, np.ones(len(x), int), bonds, rel=1e-3)
+    f = tmp_path / "collide.data"
+    tu.make_data(f, x, bonds, np.ones(len(x), int), velocities=v, with_configs=True, pad=5.0)
+    return f
+
+
+def deck_file(tmp_path, datafile, newton, tag):
+    out = tmp_path / f"final_{tag}.data"
+    events = tmp_path / f"events_{tag}.txt"
+    text = tu.deck(datafile, newton_bond=newton, boundary="s s s", dt=5e-4,
+                   damping="13.37 0.1337 30.0")
+    text += "\n".join([
+        "variable nb equal f_topo[1]",
+        "variable nf equal f_topo[2]",
+        "variable n3 equal f_topo[3]",
+        "variable n4 equal f_topo[4]",
+        f'fix ev all print 1 "$(step) ${{nb}} ${{nf}} ${{n3}} ${{n4}}" file {events} screen no',
+        "thermo 500",
+        f"run {NSTEPS}",
+        f"write_data {out} nocoeff",
+    ]) + "\n"
+    deck = tmp_path / f"in.{tag}"
+    deck.write_text(text)
+    return deck, out, events
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("mpi")
+    data = two_aggregates(tmp)
+    results = {}
+    for newton in ("on", "off"):
+        for nprocs in (1, 2, 3):
+            tag = f"{newton}{nprocs}"
+            deck, out, events = deck_file(tmp, data, newton, tag)
+            proc = run_lmp(deck, nprocs=nprocs, cwd=tmp, timeout=300)
+            ev = np.loadtxt(events, comments="#")
+            results[tag] = (read_data(out), ev, proc.stdout)
+    return results
+
+
+def test_collision_fragments_and_forms_bonds(runs):
+    data, ev, _ = runs["on1"]
+    assert ev[-1, 1] > 0, "no bond broke"
+    assert ev[-1, 2] > 0, "no bond formed"
+    from fam import topology as famtopo
+    adj = famtopo.adjacency([(a, b) for _, a, b in data.topo["bonds"]])
+    # connected components of the final bond graph (isolated atoms count as fragments)
+    seen, ncomp = set(), 0
+    for t in map(int, data.ids):
+        if t in seen:
+            continue
+        ncomp += 1
+        stack = [t]
+        while stack:
+            u = stack.pop()
+            if u in seen:
+                continue
+            seen.add(u)
+            stack.extend(adj.get(u, ()))
+    assert ncomp >= 3, f"only {ncomp} fragments"
+
+
+@pytest.mark.parametrize("tag", ["on2", "on3", "off1", "off2", "off3"])
+def test_same_events_and_final_state(runs, tag):
+    ref_data, ref_ev, _ = runs["on1"]
+    data, ev, _ = runs[tag]
+    np.testing.assert_array_equal(ev, ref_ev)
+    assert tu.typed_sets(data) == tu.typed_sets(ref_data)
+    order = np.argsort(data.ids)
+    ref_order = np.argsort(ref_data.ids)
+    np.testing.assert_allclose(data.x[order], ref_data.x[ref_order], atol=1e-6, rtol=0)
