@@ -203,3 +203,15 @@ def test_case_lookup_from_cases_file(tmp_path):
     assert case_dp_df(6, f) == (20.0, 1.1)
     with pytest.raises(FileNotFoundError, match="--df and --dp"):
         case_dp_df(6, tmp_path / "missing.json")
+
+
+def test_rg_conventions():
+    x = tunable_aggregate(20, D_P, 1.8, 1.3, seed=0).x
+    rg = radius_of_gyration(x)
+    assert radius_of_gyration(x, A, "fracval") ** 2 == pytest.approx(rg ** 2 + 0.6 * A ** 2)
+    assert radius_of_gyration(x[:1]) == 0.0
+    assert radius_of_gyration(x[:2]) == pytest.approx(A)
+    with pytest.raises(ValueError, match="convention"):
+        radius_of_gyration(x, A, "gyration")
+    with pytest.raises(ValueError, match="sphere radius"):
+        radius_of_gyration(x, None, "fracval")

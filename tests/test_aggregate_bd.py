@@ -91,3 +91,22 @@ def test_bd_df_grows_with_control_sphere_gap():
     d_near = df_rg_growth_population(xs_near, D_P)[0]
     d_far = df_rg_growth_population(xs_far, D_P)[0]
     assert 1.7 < d_near < d_far - 0.2 < 3.0
+
+
+def test_bd_population_cli_records_measured_df(tmp_path):
+    import json
+
+    from fam.cli import main as fam_main
+    from fam.datafile import read_data
+
+    out = tmp_path / "bd"
+    assert fam_main(["population", "--method", "bd", "--n", "12", "--count", "2", "--dp",
+                     "20", "--rcs", "10", "--seed", "4", "-o", str(out)]) == 0
+    man = json.loads((out / "manifest.json").read_text())
+    for e in man["aggregates"]:
+        for key in ("N", "d_p", "D_f", "k_f", "method", "seed", "R_g", "zeta_0", "R_cs"):
+            assert key in e
+        assert e["method"] == "bd" and e["D_f_source"] == "rg_n_fit" and 1.0 < e["D_f"] < 4.0
+        f = read_data(out / e["file"])
+        check_aggregate(f.x, D_P)
+        assert f"D_f={e['D_f']:.10g}" in f.comment

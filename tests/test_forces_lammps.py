@@ -310,3 +310,26 @@ def test_bad_coefficients_stop_with_error(lmp, tmp_path, style, args, what):
         lmp.command(f"{style}_coeff {args}")
     msg = str(err.value).lower()
     assert f"{style}_style fam" in msg and "coeff" in msg, msg
+
+
+def test_inversion_cusp_is_finite_and_matches_reference(lmp, tmp_path):
+    """Out-of-plane bonds exactly along the plane normals (cos xi = 0, cos xi0 != 0).
+
+    The energy has a cusp there; SPEC.md requires no NaN and architecture.md the zero
+    subgradient of cos xi, which the reference uses too.
+    """
+    c = np.array([60.0, 60.0, 60.0])
+    x1 = np.array([c, c + [20.0, 0, 0], c + [0, 20.0, 0], c + [0, 0, 20.0],
+                   c + [40.0, 0, 0], c + [0, 0, 40.0]])
+    x0 = x1 + np.random.default_rng(12).normal(scale=2.0, size=x1.shape)
+    case = fc.ForceCase("cusp", x0, x1, [(1, 2), (1, 3), (1, 4), (2, 5), (4, 6)])
+    load(lmp, case, tmp_path / "cusp.data")
+    fc.scatter_positions(lmp, case.x1)
+    e, f, _ = evaluate(lmp, fc.UNITISH, "improper")
+    topo = case.topology()
+    refs = ref.reference_values(case.x0, topo)
+    assert np.all(np.abs(refs["impropers"]) > 0.05)  # cos xi0 far from the cusp value 0
+    er, fr = ref.total_energy_forces(case.x1, topo, fc.only_coeffs(fc.UNITISH, "improper"), refs)
+    assert np.isfinite(e["improper"]) and np.all(np.isfinite(f))
+    assert e["improper"] == pytest.approx(er["improper"], rel=ENERGY_REL_TOL)
+    assert fc.relative_error(f, fr["improper"], fc.force_floor(fc.UNITISH, "improper")) < 1e-9

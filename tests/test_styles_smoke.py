@@ -393,8 +393,8 @@ def _run_deck(mpi, tmp_path, nprocs, nb):
 
 
 def test_mpi_newton_and_restart(mpi, tmp_path):
-    """1 vs 2 ranks, newton_bond on/off; references survive write_restart/read_restart
-    and migration of atoms between ranks."""
+    """1 vs 2 ranks, newton_bond on/off (3 ranks: tests of engineer B); references survive
+    write_restart/read_restart and the migration of atoms between ranks."""
     results = {}
     for nprocs, nb in ((1, "on"), (2, "on"), (2, "off")):
         results[(nprocs, nb)] = _run_deck(mpi, tmp_path, nprocs, nb)

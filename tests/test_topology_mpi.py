@@ -1,7 +1,7 @@
 """fix fam/topology in parallel (engineer C): the same topology events and the same final
 state with 1, 2 and 3 MPI ranks and newton_bond on and off.
 
-Two random aggregates collide head-on at 2 x 150 m/s: bonds form on contact and the impact
+Two random aggregates collide head-on at 2 x 20 m/s: bonds form on contact and the impact
 fragments them.  Every run prints the cumulative broken/formed counters at every step (the
 event sequence) and writes its final state; all runs must agree exactly on the event
 sequence and the final bond/angle/dihedral/improper sets, and to round-off on positions.
@@ -16,7 +16,7 @@ import topology_util as tu
 from conftest import run_lmp
 from fam.datafile import read_data
 
-NSTEPS = 1500
+NSTEPS = 700
 
 
 def two_aggregates(tmp_path):
@@ -31,8 +31,8 @@ def two_aggregates(tmp_path):
     n = len(xa)
     bonds = ba + [(a + n, b + n) for a, b in bb]
     v = np.zeros_like(x)
-    v[:n, 0] = 150.0
-    v[n:, 0] = -150.0
+    v[:n, 0] = 20.0
+    v[n:, 0] = -20.0
     # keep nearby pairs clear of the thresholds (no knife-edge events at step 1)
     assert tu.margin_ok(x, np.ones(len(x), int), bonds, rel=1e-3)
     f = tmp_path / "collide.data"

@@ -201,7 +201,8 @@ void AngleFAM::init()
 {
   if (atom->nangletypes) {
     if (!allocated)
-      error->all(FLERR, "Angle coeffs for angle_style fam are not set (need angle_coeff T k_b k_ub)");
+      error->all(FLERR,
+                 "Angle coeffs for angle_style fam are not set (need angle_coeff T k_b k_ub)");
     for (int i = 1; i <= atom->nangletypes; i++)
       if (setflag[i] == 0)
         error->all(FLERR, "Angle coeffs for angle_style fam are not set for angle type {}", i);

@@ -136,7 +136,8 @@ void BondFAM::coeff(int narg, char **arg)
     setflag[i] = 1;
     count++;
   }
-  if (count == 0) error->all(FLERR, "Incorrect args for bond coefficients: bond_style fam: no types");
+  if (count == 0)
+    error->all(FLERR, "Incorrect args for bond coefficients: bond_style fam: no types");
 }
 
 /* ----------------------------------------------------------------------
@@ -147,7 +148,8 @@ void BondFAM::init()
 {
   if (atom->nbondtypes) {
     if (!allocated)
-      error->all(FLERR, "Bond coeffs for bond_style fam are not set (need bond_coeff T k_s r0 y_cr)");
+      error->all(FLERR,
+                 "Bond coeffs for bond_style fam are not set (need bond_coeff T k_s r0 y_cr)");
     for (int i = 1; i <= atom->nbondtypes; i++)
       if (setflag[i] == 0)
         error->all(FLERR, "Bond coeffs for bond_style fam are not set for bond type {}", i);

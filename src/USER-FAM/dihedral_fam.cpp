@@ -236,7 +236,8 @@ void DihedralFAM::init()
 {
   if (atom->ndihedraltypes) {
     if (!allocated)
-      error->all(FLERR, "Dihedral coeffs for dihedral_style fam are not set (need dihedral_coeff T k_t)");
+      error->all(FLERR,
+                 "Dihedral coeffs for dihedral_style fam are not set (need dihedral_coeff T k_t)");
     for (int i = 1; i <= atom->ndihedraltypes; i++)
       if (setflag[i] == 0)
         error->all(FLERR, "Dihedral coeffs for dihedral_style fam are not set for dihedral type {}",

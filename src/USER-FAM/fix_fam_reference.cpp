@@ -56,6 +56,7 @@ FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
     listptr_seen[k] = nullptr;
     nlist_seen[k] = -1;
     stale[k] = 1;
+    used[k] = 0;
     for (int v = 0; v < 3; v++) dummy[k][v] = FAM_UNSET;
   }
   maxslot[ANGLE] = atom->angle_per_atom;
@@ -107,14 +108,14 @@ void FixFAMReference::setup_post_neighbor()
 }
 
 /* ----------------------------------------------------------------------
-   rebuild the caches of the kinds that have a FAM style (or at least a
-   topology list) and report slots whose key did not match
+   rebuild the caches of the kinds a FAM style reads and report slots whose
+   key did not match
 ------------------------------------------------------------------------- */
 
 void FixFAMReference::post_neighbor()
 {
   for (int k = 0; k < NKIND; k++)
-    if (maxslot[k] > 0) build_list(k);
+    if (used[k] && maxslot[k] > 0) build_list(k);
 
   bigint all = 0;
   MPI_Allreduce(&nlost, &all, 1, MPI_LMP_BIGINT, MPI_SUM, world);
@@ -143,6 +144,7 @@ FixFAMReference *FixFAMReference::get_instance(LAMMPS *lmp)
 
 void FixFAMReference::ensure_list(int kind)
 {
+  used[kind] = 1;
   int nlist, **list;
   list_info(kind, nlist, list);
   if (stale[kind] || list_ncalls[kind] != neighbor->ncalls || listptr_seen[kind] != list ||
@@ -273,7 +275,8 @@ double FixFAMReference::memory_usage()
 {
   double bytes = 0.0;
   for (int k = 0; k < NKIND; k++) {
-    bytes += (double) nmax_fix * maxslot[k] * (NVAL[k] * sizeof(double) + NATOM[k] * sizeof(tagint));
+    bytes += (double) nmax_fix * maxslot[k] *
+        (NVAL[k] * sizeof(double) + NATOM[k] * sizeof(tagint));
     bytes += (double) maxlist[k] * sizeof(double *);
   }
   return bytes;

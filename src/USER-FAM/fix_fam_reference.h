@@ -54,6 +54,7 @@ class FixFAMReference : public Fix {
   void init() override;
   void setup_post_neighbor() override;
   void post_neighbor() override;
+  void min_post_neighbor() override { post_neighbor(); }
 
   // find the instance with ID FAM_REFERENCE or create it (call from init_style/init)
   static FixFAMReference *get_instance(class LAMMPS *);
@@ -104,6 +105,7 @@ class FixFAMReference : public Fix {
   int **listptr_seen[NKIND]; // neighbor list array the cache was built for
   int nlist_seen[NKIND];     // its length
   int stale[NKIND];          // 1: rebuild at the next ensure_list()
+  int used[NKIND];           // 1: a style reads this kind (cache kept up to date)
   int nmax_fix;              // rows allocated in ref[]/key[]
 
   void build_list(int kind);

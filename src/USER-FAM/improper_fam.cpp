@@ -233,7 +233,8 @@ void ImproperFAM::init()
 {
   if (atom->nimpropertypes) {
     if (!allocated)
-      error->all(FLERR, "Improper coeffs for improper_style fam are not set (need improper_coeff T k_p)");
+      error->all(FLERR,
+                 "Improper coeffs for improper_style fam are not set (need improper_coeff T k_p)");
     for (int i = 1; i <= atom->nimpropertypes; i++)
       if (setflag[i] == 0)
         error->all(FLERR, "Improper coeffs for improper_style fam are not set for improper type {}",

@@ -1,5 +1,5 @@
 /* -*- c++ -*- ----------------------------------------------------------
-   FAM for LAMMPS: improper_style fam (three-term cos^2 inversion, Eq. 21, switched near collinear tees)
+   FAM for LAMMPS: improper_style fam (3-term cos^2 inversion, Eq. 21, switched near collinear tees)
    Per-interaction references in FixFAMReference; see docs/styles/improper_fam.md.
 ------------------------------------------------------------------------- */
 

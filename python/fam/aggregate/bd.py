@@ -2,15 +2,22 @@
 
 Procedure (paper section 2.1, SPEC.md section 4)
 ------------------------------------------------
-A seed sphere sits at the centre of a control sphere of radius ``R_cs``.  One at a time, a
-sphere is released at a uniformly random point of the control-sphere surface with a
-Maxwellian velocity and moves by inertial Brownian dynamics in air (293.15 K,
+A seed sphere sits at the centre of a control sphere.  One at a time, a sphere is released
+at a uniformly random point of the control-sphere surface (not overlapping the cluster) with
+a Maxwellian velocity and moves by inertial Brownian dynamics in air (293.15 K,
 mu = 1.821e-5 Pa s, mean free path 66 nm).  It attaches where it first touches the cluster
 (exact contact, r = d_p, found on the straight segment of the step that reaches it); a
-sphere that leaves the control sphere is discarded and a new one is released.  Interpretation
-(documented in docs/aggregates.md): the control sphere stays centred on the seed and does not
-grow, so a small ``R_cs`` favours attachment at the cluster's outer tips (open, low D_f) and a
-large one approaches diffusion-limited aggregation (D_f ~ 2.5 for small N).
+sphere that leaves the control sphere is discarded and a new one is released.
+
+The paper does not say what the control sphere does once the cluster is as large as it, so
+two readings are offered (docs/aggregates.md has the measured D_f of both):
+
+* ``sphere="growing"`` (default): centred on the seed, radius ``max |x_j| + d_p + R_cs``, so
+  ``R_cs`` is the gap between a released sphere and the cluster's circumscribing sphere.
+  Small gaps let protruding tips capture most spheres (D_f ~ 2.2 at N = 40); large gaps
+  approach diffusion-limited aggregation (D_f ~ 2.4): D_f grows with R_cs.
+* ``sphere="fixed"``: a literal fixed radius ``R_cs`` about the seed; it must exceed the final
+  cluster, and close to that size the confinement makes compact aggregates (D_f ~ 3).
 
 Dynamics: per Cartesian component the Langevin equation
 ``dv = -v/tau dt + sqrt(2 kT/(m tau)) dW``, ``dx = v dt`` is advanced with its exact
@@ -236,7 +243,6 @@ def bd_aggregate(n: int, d_p: float, rcs: float, seed: int | np.random.Generator
         if released > max_released:
             raise RuntimeError(f"bd aggregation: {max_released} spheres released without "
                                f"completing n={n} (R_cs={rcs} nm too large?)")
-        attached = False
         kb = 16  # block length: short after release (most released spheres leave quickly)
         while True:
             gap = float(np.min(np.linalg.norm(q - p, axis=1))) - d_p
@@ -260,7 +266,6 @@ def bd_aggregate(n: int, d_p: float, rcs: float, seed: int | np.random.Generator
                 c = q[j] + d_p * (c - q[j]) / np.linalg.norm(c - q[j])
                 x[m] = c
                 m += 1
-                attached = True
                 break
             if k_out < kb:
                 steps += k_out + 1
@@ -268,7 +273,5 @@ def bd_aggregate(n: int, d_p: float, rcs: float, seed: int | np.random.Generator
             steps += kb
             p, v = path[-1], vs[-1]
             kb = min(2 * kb, block)
-        if not attached:
-            continue
     x -= x.mean(axis=0)
     return BDResult(x=x, rg=radius_of_gyration(x), steps=steps, jumps=jumps, released=released)

@@ -6,9 +6,10 @@ import json
 from pathlib import Path
 
 
-def _add_growth_options(p, need_df: bool) -> None:
-    p.add_argument("--dp", type=float, required=need_df, help="primary particle diameter (nm)")
-    p.add_argument("--df", type=float, required=need_df, help="fractal dimension D_f")
+def _add_growth_options(p, need_dp: bool) -> None:
+    p.add_argument("--dp", type=float, required=need_dp, help="primary particle diameter (nm)")
+    p.add_argument("--df", type=float, default=None,
+                   help="fractal dimension D_f (required for tunable; a label for bd)")
     p.add_argument("--kf", type=float, default=None,
                    help="fractal prefactor k_f (default 1.3; 1.7 for D_f < 1.3)")
     p.add_argument("--method", choices=("tunable", "bd"), default="tunable",
@@ -31,7 +32,7 @@ def argparse_bool():
 def register(subparsers) -> None:
     g = subparsers.add_parser("generate", help="one fractal aggregate as a LAMMPS data file")
     g.add_argument("--n", type=int, default=40, help="number of primary particles (default 40)")
-    _add_growth_options(g, need_df=True)
+    _add_growth_options(g, need_dp=True)
     g.add_argument("-o", "--output", required=True, help="data file to write")
     g.set_defaults(func=cmd_generate)
 
@@ -40,7 +41,7 @@ def register(subparsers) -> None:
                    help="Table 1 case: d_p and D_f from inputs/fam_cases.json")
     p.add_argument("--n", type=int, default=40, help="particles per aggregate (default 40)")
     p.add_argument("--count", type=int, default=10, help="aggregates (default 10)")
-    _add_growth_options(p, need_df=False)
+    _add_growth_options(p, need_dp=False)
     p.add_argument("-o", "--output", required=True, help="directory to write")
     p.set_defaults(func=cmd_population)
 
@@ -71,7 +72,7 @@ def cmd_population(args) -> int:
         d_p = args.dp if args.dp is not None else d_p
         d_f = args.df if args.df is not None else d_f
     else:
-        if args.df is None or args.dp is None:
+        if args.dp is None or (args.df is None and args.method == "tunable"):
             raise ValueError("population: give --case N or both --df and --dp")
         d_p, d_f = args.dp, args.df
     topo = True if args.topology is None else args.topology

@@ -13,9 +13,10 @@ LAMMPS adds these to the largest per-atom count found in the file.  With ``newto
 capacity an atom needs is set by its own coordination after an impact.  A compacted sphere
 can touch up to 12 aggregate neighbours (kissing number) plus 6 wall spheres (the two nearest
 shells of the hexagonal d_p/4 monolayer; ``z_pp_max``, ``z_ps_max`` of inputs/fam_cases.json):
-18 bonds; C(18, 2) = 153 tees at a vertex (160); torsions stored on atom b of a-b-c-d with b < c reach a few
-hundred for z ~ 8-10 everywhere (600 covers z = 9 around every sphere); inversions stored on
-the smallest neighbour of a centre: up to ~12 C(z-1, 2)/z per centre, 300 covers z = 10.
+18 bonds; C(18, 2) = 153 tees at a vertex (160).  Torsions a-b-c-d (b < c) are stored on b:
+at most z (z-1)^2 if every neighbour has a larger tag, so 600 covers coordination z = 9
+everywhere.  Inversions ``c a b d`` are stored on a, the smallest neighbour of the centre:
+at most z C(z-1, 2), so 300 covers z = 9.
 The special list holds 1-2, 1-3 (and 1-4) neighbours: 60 covers z = 7 with 1-3 neighbours.
 These cover any realistic impact of FAM aggregates (z_mean <= ~6); raise them with
 ``extra_capacity=`` if a deck reports "bond/angle/... atoms missing" or "per atom" overflow.

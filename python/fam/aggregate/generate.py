@@ -39,7 +39,8 @@ def generate_aggregate(n: int, d_p: float, d_f: float | None = None, k_f: float 
     ----------
     d_f, k_f : float
         Prescribed fractal dimension and prefactor (tunable; k_f default from
-        :func:`fam.aggregate.tunable.default_kf`).  Ignored by ``bd`` except as a label.
+        :func:`fam.aggregate.tunable.default_kf`).  ``bd`` keeps ``d_f`` only as a label
+        (``D_f_label``) and records its measured R_g-N estimates as ``D_f``, ``k_f``.
     method : {"tunable", "bd"}
     seed : int
         Seed of the numpy Generator (same seed, same aggregate).
@@ -62,6 +63,10 @@ def generate_aggregate(n: int, d_p: float, d_f: float | None = None, k_f: float 
         res = bd_aggregate(n, d_p, rcs=rcs, seed=seed, sphere=bd_sphere)
         meta = {"method": "bd", "R_cs": float(rcs), "control_sphere": bd_sphere,
                 "seed": int(seed)}
+        if n > 6:  # BD does not prescribe D_f: record the R_g-N estimate (growth order)
+            from .fractal import df_rg_growth
+            meta["D_f"], meta["k_f"] = df_rg_growth(res.x, d_p)
+            meta["D_f_source"] = "rg_n_fit"
         if d_f is not None:
             meta["D_f_label"] = float(d_f)
         return Aggregate(x=res.x, d_p=float(d_p), meta=meta)

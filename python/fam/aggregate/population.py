@@ -49,7 +49,8 @@ def case_dp_df(case: int, cases_file: Path | str = CASES_FILE) -> tuple[float, f
     return d_p, float(d_f)
 
 
-def write_population(out_dir: Path | str, n: int, d_p: float, d_f: float, count: int = 10,
+def write_population(out_dir: Path | str, n: int, d_p: float, d_f: float | None,
+                     count: int = 10,
                      seed: int = 0, k_f: float | None = None, method: str = "tunable",
                      rcs: float | None = None, topology: bool = True,
                      bd_sphere: str = "growing") -> dict:
@@ -70,7 +71,8 @@ def write_population(out_dir: Path | str, n: int, d_p: float, d_f: float, count:
         entries.append({"file": name, "N": n, "d_p": float(d_p), **agg.meta,
                         "R_g": radius_of_gyration(agg.x),
                         "zeta_0": coordination_number(n, pairs), "rg_convention": "centres"})
-    manifest = {"N": n, "d_p": float(d_p), "D_f": float(d_f), "method": method,
+    manifest = {"N": n, "d_p": float(d_p), "D_f": None if d_f is None else float(d_f),
+                "method": method,
                 "seed": int(seed), "count": count, "units": {"d_p": "nm", "R_g": "nm"},
                 "aggregates": entries}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")

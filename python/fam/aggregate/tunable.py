@@ -107,10 +107,14 @@ class TunableResult:
 
 def _orthonormal_pair(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors orthogonal to unit vector ``u`` and to each other."""
-    t = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(u, t)
+    ux, uy, uz = float(u[0]), float(u[1]), float(u[2])
+    if abs(ux) < 0.9:  # e1 = u x (1, 0, 0)
+        e1 = np.array([0.0, uz, -uy])
+    else:  # e1 = u x (0, 1, 0)
+        e1 = np.array([-uz, 0.0, ux])
     e1 /= np.linalg.norm(e1)
-    return e1, np.cross(u, e1)
+    e2 = np.array([uy * e1[2] - uz * e1[1], uz * e1[0] - ux * e1[2], ux * e1[1] - uy * e1[0]])
+    return e1, e2
 
 
 def tunable_aggregate(n: int, d_p: float, d_f: float, k_f: float | None = None,

@@ -120,7 +120,7 @@ def _run_serial(cfg, db, workdir, verbose, keep, limit, fresh) -> dict:
         for task in pending:
             try:
                 row = runner.run(task)
-            except RuntimeError as exc:
+            except Exception as exc:  # noqa: BLE001  (a failed impact must not stop the farm)
                 failed += 1
                 store.record_failure(task.key, cfg.name, f"{exc}\n{traceback.format_exc()}")
                 if verbose:
@@ -162,7 +162,7 @@ def _worker(comm, runner: ImpactRunner, campaign: str) -> None:
             row = runner.run(task)
             row["campaign"] = campaign
             msg = ("result", row)
-        except RuntimeError as exc:
+        except Exception as exc:  # noqa: BLE001  (a failed impact must not stop the farm)
             msg = ("failure", (task.key, f"{exc}\n{traceback.format_exc()}"))
 
 

@@ -1,0 +1,190 @@
+"""fix fam/damping (engineer C) and energy/momentum checks of the FAM dynamics.
+
+* the damping forces LAMMPS adds equal :func:`fam.reference.damping_forces` (bonds, Urey-
+  Bradley pairs, wall bonds), with newton_bond on and off, in a periodic box where bonds
+  cross the boundary (ghost atoms, reverse communication);
+* a damped dimer's amplitude decays at the analytic rate f_pp/m (relative coordinate,
+  reduced mass m/2) within 1 %, a particle bonded to a frozen wall sphere at f_ps/(2m);
+* total momentum is conserved to round-off with damping on and no wall;
+* with damping off a small vibrating aggregate conserves energy (relative drift < 1e-4 over
+  1e5 steps).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import topology_util as tu
+from fam import reference as famref
+from fam import topology as famtopo
+
+F_PP = 13.37        # pN ns/nm (1.337e-11 kg/s, SPEC Eq. 11 form for d_p = 20 nm)
+SEMI_STIFF = {"k_b": 1.0, "k_ub": 500.0, "k_t": 0.2, "k_p": 0.2}  # case 11, nano units
+
+
+def periodic_data(path, x, bonds, types, v):
+    """Data file whose periodic box cuts through the aggregate (bonds cross the boundary)."""
+    tu.make_data(path, x, bonds, types, velocities=v, with_configs=True)
+    from fam.datafile import read_data, write_data
+    d = read_data(path)
+    c = x[types == 1].mean(axis=0)
+    ext = x.max(axis=0) - x.min(axis=0)
+    L = np.maximum(ext + 2 * tu.D_P + 10.0, 3 * tu.D_P)
+    d.box = np.stack([c - 0.5 * L, c + 0.5 * L], axis=1)
+    d.box[0] = [c[0] - L[0], c[0]]    # the face x = hi cuts through the aggregate centre
+    d.extra = dict(tu.EXTRA)
+    write_data(path, d)
+
+
+def lmp_forces(lmp):
+    ids = lmp.numpy.extract_atom("id")
+    f = lmp.numpy.extract_atom("f")
+    n = lmp.extract_global("nlocal")
+    out = np.zeros((n, 3))
+    out[ids[:n] - 1] = f[:n]
+    return out
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+@pytest.mark.parametrize("periodic", [False, True])
+def test_damping_forces_match_reference(new_lammps, tmp_path, newton, periodic):
+    rng = np.random.default_rng(8)
+    xa, bonds = tu.random_aggregate(12, seed=8)
+    # three aggregate particles bonded to wall spheres below the lowest one
+    low = int(np.argmin(xa[:, 2]))
+    wall = np.array([xa[low] + tu.R0_WALL * np.array([np.sin(a), 0.3 * np.cos(a), -1.0])
+                     / np.linalg.norm([np.sin(a), 0.3 * np.cos(a), -1.0])
+                     for a in (0.0, 2.1, 4.2)])
+    x = np.vstack([xa, wall])
+    n = len(xa)
+    bonds = sorted(bonds + [(low + 1, n + k + 1) for k in range(3)])
+    types = np.array([1] * n + [2] * 3)
+    v = rng.normal(scale=5.0, size=x.shape)
+    v[n:] = 0.0
+    f = tmp_path / "d.data"
+    if periodic:
+        periodic_data(f, x, bonds, types, v)
+    else:
+        tu.make_data(f, x, bonds, types, velocities=v, with_configs=True)
+    f_pp, f_ub, f_ps = 7.0, 1.3, 11.0
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f, newton_bond=newton, boundary="p p p" if periodic else "f f f",
+                                coeffs=SEMI_STIFF))
+    lmp.command("run 0")
+    f0 = lmp_forces(lmp)
+    lmp.command(f"fix damp all fam/damping {f_pp} {f_ub} {f_ps}")
+    lmp.command("run 0")
+    fd = lmp_forces(lmp) - f0
+    conf = famtopo.configurations(bonds)
+    ub = famtopo.urey_bradley_pairs(famtopo.adjacency(conf["bonds"]))
+    expect = famref.damping_forces(v, np.array(conf["bonds"]) - 1, types == 2, f_pp, f_ps,
+                                   ub_pairs=np.array(ub) - 1, f_ub=f_ub)
+    assert np.abs(expect).max() > 1.0
+    np.testing.assert_allclose(fd, expect, rtol=1e-10, atol=1e-10)
+    # the frozen wall spheres receive no damping force
+    assert np.all(fd[n:] == 0.0)
+
+
+def _peaks(t, y):
+    """Times and |values| of the local extrema of y (parabolic refinement)."""
+    out_t, out_y = [], []
+    for k in range(1, len(y) - 1):
+        if (y[k] - y[k - 1]) * (y[k + 1] - y[k]) < 0:
+            a, b, c = y[k - 1], y[k], y[k + 1]
+            den = a - 2 * b + c
+            s = 0.5 * (a - c) / den if den != 0 else 0.0
+            dt = t[1] - t[0]
+            out_t.append(t[k] + s * dt)
+            out_y.append(abs(b - 0.25 * (a - c) * s))
+    return np.array(out_t), np.array(out_y)
+
+
+def _run_series(lmp, expr, nsteps, tmp_path, name):
+    out = tmp_path / f"{name}.txt"
+    lmp.command(f"variable s equal {expr}")
+    lmp.command(f"fix series all ave/time 1 1 1 v_s file {out}")
+    lmp.command(f"run {nsteps}")
+    data = np.loadtxt(out)
+    return data[:, 0] * lmp.extract_global("dt"), data[:, 1]
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_damped_dimer_decays_at_the_analytic_rate(new_lammps, tmp_path, newton):
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P, 0.0, 0.0]])
+    v = np.array([[-0.5, 0.0, 0.0], [0.5, 0.0, 0.0]])     # amplitude ~ 0.008 nm << y_cr - r0
+    f = tmp_path / "dimer.data"
+    tu.make_data(f, x, [(1, 2)], [1, 1], velocities=v)
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f, newton_bond=newton, damping=f"{F_PP} 0.0 0.0", dt=1e-4))
+    t, r = _run_series(lmp, "x[2]-x[1]", 20000, tmp_path, "dimer")
+    tp, yp = _peaks(t, r - tu.D_P)
+    assert len(tp) > 40
+    gamma = -np.polyfit(tp, np.log(yp), 1)[0]
+    expect = F_PP / tu.MASS
+    assert gamma == pytest.approx(expect, rel=0.01)
+    assert lmp.extract_fix("topo", 0, 1, 0) == 0.0    # nothing broke
+
+
+def test_wall_bond_damping_rate(new_lammps, tmp_path):
+    f_ps = 30.0
+    x = np.array([[0.0, 0.0, tu.R0_WALL], [0.0, 0.0, 0.0]])
+    v = np.array([[0.0, 0.0, 0.5], [0.0, 0.0, 0.0]])
+    f = tmp_path / "wall.data"
+    tu.make_data(f, x, [(1, 2)], [1, 2], velocities=v)
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f, damping=f"0.0 0.0 {f_ps}", dt=1e-4))
+    t, z = _run_series(lmp, "z[1]", 20000, tmp_path, "wall")
+    tp, yp = _peaks(t, z - tu.R0_WALL)
+    gamma = -np.polyfit(tp, np.log(yp), 1)[0]
+    assert gamma == pytest.approx(f_ps / (2 * tu.MASS), rel=0.01)
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_momentum_conserved_with_damping(new_lammps, tmp_path, newton):
+    rng = np.random.default_rng(5)
+    x, bonds = tu.random_aggregate(12, seed=15)
+    types = np.ones(len(x), int)
+    v = rng.normal(scale=3.0, size=x.shape)
+    f = tmp_path / "p.data"
+    periodic_data(f, x, bonds, types, v)
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f, newton_bond=newton, boundary="p p p", coeffs=SEMI_STIFF,
+                                damping=f"{10 * F_PP} {F_PP} 0.0", dt=2e-4))
+    for c in "xyz":
+        lmp.command(f"variable p{c} equal vcm(all,{c})*mass(all)")
+    lmp.command("thermo_style custom step ke v_px v_py v_pz")
+    lmp.command("run 0")
+    p0 = np.array([lmp.extract_variable(f"p{c}") for c in "xyz"])
+    ke0 = lmp.get_thermo("ke")
+    lmp.command("run 3000")
+    p1 = np.array([lmp.extract_variable(f"p{c}") for c in "xyz"])
+    scale = tu.MASS * np.abs(v).sum()
+    assert np.abs(p1 - p0).max() < 1e-12 * scale
+    # the damping did act: internal kinetic energy dropped substantially
+    assert lmp.get_thermo("ke") < 0.8 * ke0
+
+
+def test_energy_conserved_without_damping(new_lammps, tmp_path):
+    rng = np.random.default_rng(9)
+    x, bonds = tu.random_aggregate(8, seed=19)
+    types = np.ones(len(x), int)
+    v = rng.normal(scale=0.5, size=x.shape)
+    v -= v.mean(axis=0)
+    f = tmp_path / "e.data"
+    tu.make_data(f, x, bonds, types, velocities=v, with_configs=True)
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f, coeffs=SEMI_STIFF, dt=1e-4))
+    out = tmp_path / "etot.txt"
+    lmp.command("variable e equal etotal")
+    lmp.command(f"fix et all ave/time 10 1 10 v_e file {out}")
+    lmp.command("run 100000")
+    e = np.loadtxt(out)[:, 1]
+    e0 = e[0]
+    assert lmp.extract_fix("topo", 0, 1, 0) == 0.0 and lmp.extract_fix("topo", 0, 1, 1) == 0.0
+    nwin = len(e) // 10
+    drift = abs(e[-nwin:].mean() - e[:nwin].mean()) / abs(e0)
+    assert drift < 1e-4, f"relative drift {drift:.2e}"
+    assert np.abs(e - e0).max() / abs(e0) < 1e-3
+    # the aggregate really vibrated: the potential energy took a share of the energy
+    assert lmp.get_thermo("pe") > 1e-3 * abs(e0)
