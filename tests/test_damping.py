@@ -103,8 +103,9 @@ def _peaks(t, y):
 def _run_series(lmp, expr, nsteps, tmp_path, name):
     out = tmp_path / f"{name}.txt"
     lmp.command(f"variable s equal {expr}")
-    lmp.command(f"fix series all ave/time 1 1 1 v_s file {out}")
+    lmp.command(f"fix series all ave/time 1 1 1 v_s file {out} format \" %.15g\"")
     lmp.command(f"run {nsteps}")
+    lmp.command("unfix series")     # closes (flushes) the file
     data = np.loadtxt(out)
     return data[:, 0] * lmp.extract_global("dt"), data[:, 1]
 
@@ -122,6 +123,7 @@ def test_damped_dimer_decays_at_the_analytic_rate(new_lammps, tmp_path, newton):
     assert len(tp) > 40
     gamma = -np.polyfit(tp, np.log(yp), 1)[0]
     expect = F_PP / tu.MASS
+    print(f"dimer decay rate {gamma:.6g}/ns, analytic {expect:.6g}/ns")
     assert gamma == pytest.approx(expect, rel=0.01)
     assert lmp.extract_fix("topo", 0, 1, 0) == 0.0    # nothing broke
 
@@ -137,6 +139,7 @@ def test_wall_bond_damping_rate(new_lammps, tmp_path):
     t, z = _run_series(lmp, "z[1]", 20000, tmp_path, "wall")
     tp, yp = _peaks(t, z - tu.R0_WALL)
     gamma = -np.polyfit(tp, np.log(yp), 1)[0]
+    print(f"wall-bond decay rate {gamma:.6g}/ns, analytic {f_ps / (2 * tu.MASS):.6g}/ns")
     assert gamma == pytest.approx(f_ps / (2 * tu.MASS), rel=0.01)
 
 
@@ -160,6 +163,8 @@ def test_momentum_conserved_with_damping(new_lammps, tmp_path, newton):
     lmp.command("run 3000")
     p1 = np.array([lmp.extract_variable(f"p{c}") for c in "xyz"])
     scale = tu.MASS * np.abs(v).sum()
+    print(f"momentum change {np.abs(p1 - p0).max():.3g} (scale {scale:.3g}), "
+          f"ke {lmp.get_thermo('ke') / ke0:.3g} of initial")
     assert np.abs(p1 - p0).max() < 1e-12 * scale
     # the damping did act: internal kinetic energy dropped substantially
     assert lmp.get_thermo("ke") < 0.8 * ke0
@@ -177,13 +182,16 @@ def test_energy_conserved_without_damping(new_lammps, tmp_path):
     lmp.commands_string(tu.deck(f, coeffs=SEMI_STIFF, dt=1e-4))
     out = tmp_path / "etot.txt"
     lmp.command("variable e equal etotal")
-    lmp.command(f"fix et all ave/time 10 1 10 v_e file {out}")
+    lmp.command(f"fix et all ave/time 10 1 10 v_e file {out} format \" %.15g\"")
     lmp.command("run 100000")
+    lmp.command("unfix et")
     e = np.loadtxt(out)[:, 1]
     e0 = e[0]
     assert lmp.extract_fix("topo", 0, 1, 0) == 0.0 and lmp.extract_fix("topo", 0, 1, 1) == 0.0
     nwin = len(e) // 10
     drift = abs(e[-nwin:].mean() - e[:nwin].mean()) / abs(e0)
+    print(f"energy drift {drift:.3g}, max deviation {np.abs(e - e0).max() / abs(e0):.3g}, "
+          f"pe/e0 {lmp.get_thermo('pe') / e0:.3g}")
     assert drift < 1e-4, f"relative drift {drift:.2e}"
     assert np.abs(e - e0).max() / abs(e0) < 1e-3
     # the aggregate really vibrated: the potential energy took a share of the energy
