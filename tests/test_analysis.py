@@ -198,6 +198,7 @@ def test_fragment_labels_order_and_rg_sphere_term():
     assert radius_of_gyration(x, sphere_radius=1.0) == pytest.approx(np.sqrt(1.6))
 
 
+@pytest.mark.filterwarnings("ignore:Reader has no dt information")
 def test_analysis_class_and_cli(tmp_path, root):
     n = 6
     f0 = make_file(tmp_path / "c0.data", chain(n), chain_bonds(n))

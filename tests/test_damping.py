@@ -126,6 +126,12 @@ def test_damped_dimer_decays_at_the_analytic_rate(new_lammps, tmp_path, newton):
     print(f"dimer decay rate {gamma:.6g}/ns, analytic {expect:.6g}/ns")
     assert gamma == pytest.approx(expect, rel=0.01)
     assert lmp.extract_fix("topo", 0, 1, 0) == 0.0    # nothing broke
+    # energy balance: what the damping removed (its scalar) is what the dimer lost
+    e0 = 0.5 * tu.MASS * (v ** 2).sum()
+    balance = (lmp.get_thermo("etotal") + lmp.extract_fix("damp", 0, 0)) / e0 - 1.0
+    print(f"energy balance error {balance:.2e} (dissipated {lmp.extract_fix('damp', 0, 0) / e0:.3f} E0)")
+    assert abs(balance) < 1e-3
+    assert lmp.extract_fix("damp", 0, 0) > 0.9 * e0
 
 
 def test_wall_bond_damping_rate(new_lammps, tmp_path):
@@ -196,3 +202,23 @@ def test_energy_conserved_without_damping(new_lammps, tmp_path):
     assert np.abs(e - e0).max() / abs(e0) < 1e-3
     # the aggregate really vibrated: the potential energy took a share of the energy
     assert lmp.get_thermo("pe") > 1e-3 * abs(e0)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.replace(" vel yes", ""), "comm_modify vel yes"),
+    (lambda s: s.replace("fam/damping 1.0 0.0 0.0", "fam/damping 1.0 -1.0 0.0"), ">= 0"),
+    (lambda s: s.replace("fam/damping 1.0 0.0 0.0", "fam/damping 1.0 0.0"), "fam/damping"),
+    (lambda s: s.replace("fam/damping 1.0 0.0 0.0", "fam/damping 1.0 0.0 0.0 walltypes 9"),
+     "out of range"),
+    (lambda s: s.replace("fam/damping 1.0 0.0 0.0", "fam/damping 1.0 0.0 0.0 foo"),
+     "unknown keyword foo"),
+])
+def test_damping_bad_input_gives_clear_error(new_lammps, tmp_path, edit, message):
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P, 0.0, 0.0]])
+    f = tmp_path / "dimer.data"
+    tu.make_data(f, x, [(1, 2)], [1, 1])
+    lmp = new_lammps()
+    cmds = edit(tu.deck(f, damping="1.0 0.0 0.0", topo_args=None))
+    with pytest.raises(Exception) as err:
+        lmp.commands_string(cmds + "run 1\n")
+    assert message in str(err.value)

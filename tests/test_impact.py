@@ -266,3 +266,21 @@ def test_doubling_time_changes_nothing(workdir):
             assert s1[key] == s2[key], (U, seed, key, s1[key], s2[key])
         o1, o2 = observables(out1), observables(out2)
         assert o1 == o2
+
+
+@needs_plugin
+def test_deck_reentrant_in_python(workdir, new_lammps):
+    """The Python driver's way: two impacts in one instance, variables set before `file`."""
+    p = P.case_params(10)
+    f = monomer_file(workdir / "monomer_py.data", p)
+    lmp = new_lammps()
+    got = []
+    for U in (2.0, 40.0):
+        lmp.command("clear")
+        for k, v in {"U": U, "agg": f, "fam_root": ROOT, "wall_shift": 0,
+                     "out": workdir / f"py_{U:g}"}.items():
+            lmp.command(f"variable {k} index {v}")
+        lmp.file(str(DECK))
+        got.append(json.loads((workdir / f"py_{U:g}" / "summary.json").read_text()))
+    assert [g["U"] for g in got] == [2.0, 40.0]
+    assert got[0]["wall_bonds_final"] == 1 and got[1]["wall_bonds_final"] == 0

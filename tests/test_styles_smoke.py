@@ -278,11 +278,45 @@ def test_switched_off_torsion_stays_unset_until_defined(molecule):
     np.testing.assert_allclose(e1[2], en[2], rtol=1e-9)
 
 
+def test_inversion_cusp_is_finite(molecule):
+    """Out-of-plane bond exactly normal to the plane (cos xi = 0): finite forces (zero
+    subgradient of the cusp), energy as the formula."""
+    lmp, x0, conf = molecule()
+    lmp_eval(lmp, x0)
+    x = x0.copy()
+    x[1] = x[0] + [1.0, 0.0, 0.0]
+    x[2] = x[0] + [0.0, 1.0, 0.0]
+    x[3] = x[0] + [0.0, 0.0, 1.0]
+    assert inv_cos(x[0], x[1], x[2], x[3]) == 0.0
+    e, f = lmp_eval(lmp, x)
+    assert np.all(np.isfinite(f)) and np.all(np.isfinite(e))
+    en = np_energies(x, conf, np_refs(x0, conf))
+    np.testing.assert_allclose(e, en, rtol=1e-9)
+
+
 def np_refs_safe(x, conf):
     """np_refs, with undefined (collinear) torsions left out instead of NaN."""
     with np.errstate(invalid="ignore", divide="ignore"):
         ang, dih, imp = np_refs(x, conf)
     return ang, {k: v for k, v in dih.items() if np.isfinite(v)}, imp
+
+
+def test_extract_through_fix_adapt(molecule):
+    """extract("k_s") / extract("k_b"), dim 1 per type, are what fix adapt scales."""
+    lmp, x0, conf = molecule()
+    lmp_eval(lmp, x0)
+    x = x0 + 0.05 * np.random.default_rng(9).normal(size=x0.shape)
+    e, _ = lmp_eval(lmp, x)
+    lmp.commands_list(["variable ks equal 2.0*50.0", "variable kb equal 0.0",
+                       "fix ad all adapt 1 bond fam k_s 1 v_ks angle fam k_b 1 v_kb"])
+    e2, _ = lmp_eval(lmp, x)
+    assert e2[0] == pytest.approx(2.0 * e[0], rel=1e-12)
+    # k_b -> 0 leaves only the Urey-Bradley part of the angle energy
+    ub = sum(0.5 * COEFFS["k_ub"] * (np.linalg.norm(x[b - 1] - x[a - 1])
+                                     - np.linalg.norm(x0[b - 1] - x0[a - 1])) ** 2
+             for a, _, b in conf["angles"])
+    assert e2[1] == pytest.approx(ub, rel=1e-9)
+    assert e2[1] < e[1]
 
 
 def test_single_and_write_data(molecule, tmp_path):
@@ -302,6 +336,16 @@ def test_single_and_write_data(molecule, tmp_path):
     assert re.search(r"Dihedral Coeffs # fam\s+1 2\s", txt)
     assert re.search(r"Improper Coeffs # fam\s+1 1.5\s", txt)
     assert lmp.has_id("fix", "FAM_REFERENCE")
+    # the coefficient sections read back; references are not in data files: recaptured
+    lmp.command("clear")
+    lmp.commands_list(["units nano", "atom_style molecular", "bond_style fam", "angle_style fam",
+                       "dihedral_style fam", "improper_style fam",
+                       f"read_data {tmp_path / 'out.data'}",
+                       "thermo_style custom step pe ebond eangle edihed eimp", "run 0"])
+    assert lmp.get_thermo("ebond") == pytest.approx(e[0], rel=1e-12)
+    assert lmp.get_thermo("eangle") == pytest.approx(0.0, abs=1e-14)
+    assert lmp.get_thermo("edihed") == pytest.approx(0.0, abs=1e-14)
+    assert lmp.get_thermo("eimp") == pytest.approx(0.0, abs=1e-14)
 
 
 @pytest.mark.parametrize("sort", [False, True])

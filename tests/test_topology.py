@@ -399,22 +399,36 @@ def test_special_lists_follow_the_bond_graph(new_lammps, tmp_path, weights, buil
             assert sorted(theirs[a:b]) == sorted(lst[a:b])
 
 
-def test_counters_survive_restart(new_lammps, tmp_path):
-    x = np.array([[0.0, 0.0, 0.0], [tu.D_P + 0.2, 0.0, 0.0], [0.0, 19.9, 0.0]])
-    lmp = start(new_lammps, tmp_path, x, [(1, 2)], [1, 1, 1])
+def test_counters_and_references_survive_restart(new_lammps, tmp_path):
+    # 1-2 stretched past y_cr breaks, 3 touches 1 and 4 (new tees/torsion with references)
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P + 0.2, 0.0, 0.0], [0.0, 19.9, 0.0],
+                  [15.0, 32.0, 0.0], [15.0, 50.0, 8.717797887081348]])
+    coeffs = {"k_b": 300.0, "k_ub": 1.0, "k_t": 200.0, "k_p": 100.0}
+    lmp = start(new_lammps, tmp_path, x, [(1, 2), (4, 5)], [1] * 5, coeffs=coeffs)
     lmp.command("run 1")
-    assert fvec(lmp)[:3] == [1.0, 1.0, 1.0]
+    vec = fvec(lmp)
+    assert vec[:2] == [1.0, 2.0]
+    topo = tu.lammps_topology(lmp)
+    assert topo["bonds"] == [(1, 1, 3), (1, 3, 4), (1, 4, 5)]
+    x2 = x + np.random.default_rng(1).normal(scale=0.5, size=x.shape)
+    set_positions(lmp, x2)
+    lmp.command("run 0")
+    e = [lmp.get_thermo(k) for k in ("eangle", "edihed")]
+    assert min(e) > 1e-6
     rst = tmp_path / "t.restart"
     lmp.command(f"write_restart {rst}")
     lmp2 = new_lammps()
-    cmds = tu.deck(rst, dt=TINY_DT).replace(f"read_data {rst}", f"read_restart {rst}")
+    cmds = tu.deck(rst, dt=TINY_DT, coeffs=coeffs).replace(f"read_data {rst}",
+                                                           f"read_restart {rst}")
     cmds = "\n".join(line for line in cmds.splitlines()
                      if not line.startswith(("units", "atom_style", "boundary", "newton",
                                              "atom_modify")))
     lmp2.commands_string(cmds)
     lmp2.command("run 0")
-    assert fvec(lmp2)[:3] == [1.0, 1.0, 1.0]
-    assert tu.lammps_topology(lmp2)["bonds"] == [(1, 1, 3)]
+    assert fvec(lmp2) == vec
+    assert tu.lammps_topology(lmp2) == topo
+    e2 = [lmp2.get_thermo(k) for k in ("eangle", "edihed")]
+    assert e2 == pytest.approx(e, rel=1e-12)
 
 
 # --------------------------------------------------------------------------- errors
@@ -469,3 +483,31 @@ def test_capacity_overflow_names_the_keyword(new_lammps, tmp_path, kind, keyword
     extra[f"extra {kind} per atom"] = 0
     msg = _error_message(new_lammps, tmp_path, lambda s: s, x=x, bonds=bonds, extra=extra)
     assert keyword in msg
+
+
+# --------------------------------------------------------------------------- keywords
+
+
+@pytest.mark.parametrize("args, broken, formed", [("", 1, 1), ("break no", 0, 1),
+                                                  ("create no", 1, 0),
+                                                  ("bondtypes 1 2 2", 1, 0)])
+def test_break_and_create_keywords(new_lammps, tmp_path, args, broken, formed):
+    # 1-2 stretched past y_cr, 1-3 in contact
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P + 0.2, 0.0, 0.0], [0.0, 19.9, 0.0]])
+    lmp = start(new_lammps, tmp_path, x, [(1, 2)], [1, 1, 1], topo_args=args)
+    lmp.command("run 1")
+    bonds = [b[1:] for b in tu.lammps_topology(lmp)["bonds"]]
+    assert ((1, 2) not in bonds) == bool(broken)
+    assert ((1, 3) in bonds) == bool(formed)
+    assert fvec(lmp)[:2] == [float(broken), float(formed)]
+
+
+def test_nevery_checks_only_every_n_steps(new_lammps, tmp_path):
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P + 0.2, 0.0, 0.0]])
+    lmp = start(new_lammps, tmp_path, x, [(1, 2)], [1, 1], topo_args="", dt=TINY_DT)
+    lmp.command("unfix topo")
+    lmp.command("fix topo agg fam/topology 5")
+    lmp.command("run 4")
+    assert fvec(lmp)[0] == 0.0 and lmp.extract_global("nbonds") == 1
+    lmp.command("run 1")
+    assert fvec(lmp)[0] == 1.0 and lmp.extract_global("nbonds") == 0

@@ -36,7 +36,9 @@ cmake -S "$ROOT" -B "$ROOT/build" -DFAM_LAMMPS=wheel -DFAM_PYTHON="$VENV/bin/pyt
   -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build "$ROOT/build" -j "$(nproc)" >/dev/null
 mkdir -p "$VENV/lib/fam-plugins"
-cp -f "$ROOT/build/famplugin.so" "$VENV/lib/fam-plugins/famplugin.so"
+# install by rename: overwriting the file in place crashes processes that have it loaded
+cp -f "$ROOT/build/famplugin.so" "$VENV/lib/fam-plugins/.famplugin.so.tmp.$$"
+mv -f "$VENV/lib/fam-plugins/.famplugin.so.tmp.$$" "$VENV/lib/fam-plugins/famplugin.so"
 
 # environment for lmp / the lammps module (kept idempotent by a marker)
 marker="# >>> FAM for LAMMPS >>>"

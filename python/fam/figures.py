@@ -121,7 +121,7 @@ def plot_regime_map(stats: list[dict], out: Path, name: str = "regime_map") -> l
     ax.legend(handles=[Patch(color=(0.12, 0.47, 0.71), label="unchanged"),
                        Patch(color=(0.17, 0.63, 0.17), label="restructured"),
                        Patch(color=(0.84, 0.15, 0.16), label="fragmented (% shown)")],
-              fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
+              fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3)
     ax.set_title("regime fractions (colour = mix of the three)", fontsize=10)
     fig.tight_layout()
     paths = []

@@ -153,7 +153,8 @@ def render_aggregate(data_file: str | Path, output: str | Path, title: str | Non
 
 
 def render_impact(dump_file: str | Path, output: str | Path, d_p: float, frames: int = 6,
-                  dt: float | None = None, title: str | None = None) -> Path:
+                  dt: float | None = None, title: str | None = None,
+                  until: int | None = None) -> Path:
     """Snapshot sequence of an impact from a dump: ``frames`` panels evenly spaced in time.
 
     Parameters
@@ -168,6 +169,8 @@ def render_impact(dump_file: str | Path, output: str | Path, d_p: float, frames:
         Number of panels (>= 1).
     dt : float, optional
         Time step (ns), to label panels in ns instead of steps.
+    until : int, optional
+        Last time step shown (default: the whole dump).
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -178,6 +181,8 @@ def render_impact(dump_file: str | Path, output: str | Path, d_p: float, frames:
     if d_p <= 0:
         raise ValueError("d_p must be > 0 (nm)")
     all_frames = read_dump(dump_file)
+    if until is not None:
+        all_frames = [f for f in all_frames if f["step"] <= until] or all_frames[:1]
     pick = np.unique(np.linspace(0, len(all_frames) - 1, frames).round().astype(int))
     first = all_frames[0]
     agg0 = first["types"] == AGG_TYPE
@@ -217,7 +222,7 @@ def run(args: argparse.Namespace) -> int:
         if args.d_p is None:
             raise ValueError("fam render impact needs --d-p (nm), e.g. 20 for case 10")
         out = render_impact(args.input, args.output, d_p=args.d_p, frames=args.frames,
-                            dt=args.dt, title=args.title)
+                            dt=args.dt, title=args.title, until=args.until)
     print(out)
     return 0
 
@@ -234,5 +239,6 @@ def register(subparsers) -> None:
                     help="primary particle diameter (nm); aggregate: default from the bonds")
     sp.add_argument("--frames", type=int, default=6, help="impact: number of panels")
     sp.add_argument("--dt", type=float, default=None, help="impact: time step (ns) for labels")
+    sp.add_argument("--until", type=int, default=None, help="impact: last time step shown")
     sp.add_argument("--title", default=None)
     sp.set_defaults(func=run)

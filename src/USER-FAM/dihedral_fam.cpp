@@ -104,6 +104,7 @@ void DihedralFAM::compute(int eflag, int vflag)
       if (sw <= 0.0) continue;    // (near-)collinear tee: term and force are zero
     }
 
+    if (!(Asq * Bsq > 0.0)) continue;    // only reachable by under/overflow: treat as switched off
     iAB = 1.0 / sqrt(Asq * Bsq);
     c = dot3(A, B) * iAB;
 

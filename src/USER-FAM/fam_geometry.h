@@ -134,7 +134,7 @@ namespace FAMGeom {
       sw = 1.0;
     else
       sw = switch_S(Asq * (1.0 / (b1sq * b2sq))) * switch_S(Bsq * (1.0 / (b2sq * b3sq)));
-    if (sw <= 0.0) return false;
+    if (sw <= 0.0 || !(Asq * Bsq > 0.0)) return false;
     cosphi = dot3(A, B) * (1.0 / std::sqrt(Asq * Bsq));
     return true;
   }
@@ -158,7 +158,7 @@ namespace FAMGeom {
       sw = 1.0;
     else
       sw = switch_S(Asq * (1.0 / (usq * vsq)));
-    if (sw <= 0.0) return false;
+    if (sw <= 0.0 || !(Asq * wsq > 0.0)) return false;
     cross3(A, w, P);
     cosxi = std::sqrt(lensq3(P) * (1.0 / (Asq * wsq)));
     return true;

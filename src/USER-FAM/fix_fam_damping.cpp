@@ -21,7 +21,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixFAMDamping::FixFAMDamping(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), iswall(nullptr), nmax(0), fdamp(nullptr), dissipated(0.0)
+    Fix(lmp, narg, arg), iswall(nullptr), nmax(0), fdamp(nullptr), dissipated(0.0), insetup(0)
 {
   if (narg < 6) utils::missing_cmd_args(FLERR, "fix fam/damping", error);
   f_pp = utils::numeric(FLERR, arg[3], false, lmp);
@@ -93,7 +93,9 @@ void FixFAMDamping::init()
 
 void FixFAMDamping::setup(int vflag)
 {
+  insetup = 1;    // the setup force is not a time step: no dissipation tallied
   post_force(vflag);
+  insetup = 0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -167,7 +169,7 @@ void FixFAMDamping::post_force(int)
     power += fdamp[i][0] * v[i][0] + fdamp[i][1] * v[i][1] + fdamp[i][2] * v[i][2];
   }
   // energy removed by damping (v is the half-step velocity here)
-  if (update->whichflag == 1) dissipated -= power * update->dt;
+  if (update->whichflag == 1 && !insetup) dissipated -= power * update->dt;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -43,6 +43,7 @@ class FixFAMDamping : public Fix {
   int nmax;
   double **fdamp;        // damping force accumulator (local + ghost)
   double dissipated;     // local dissipated energy (summed in compute_scalar)
+  int insetup;           // 1 while setup() computes the initial forces
 };
 
 }    // namespace LAMMPS_NS

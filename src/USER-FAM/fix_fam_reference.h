@@ -25,6 +25,23 @@
    Styles read them through a per-neighbor-list cache: after every
    neighbor list build, list_ref(kind, n) points at the values of entry n
    of neighbor->anglelist / dihedrallist / improperlist.
+
+   For a fix that creates interactions (fix fam/topology):
+   - get the instance with get_instance(lmp) in post_constructor() or
+     init_style(), never later than the styles' init (Modify::init() drops
+     restart data);
+   - write the new interaction into atom->angle_*[i][m] (etc.) FIRST, then
+     call set_slot(kind, i, m, values): it copies NVAL values and stamps the
+     key from those arrays.  With newton_bond off call it for every local
+     atom i that stores the interaction.  Values from fam_geometry.h
+     (angle_reference, dihedral_reference, improper_reference) with the
+     atoms' closest images; FAM_UNSET for terms that are not defined.
+   - when compacting slots use copy_slot(kind, i, from, to), and
+     clear_slot() for slots that are no longer used;
+   - then trigger a full reneighbor (next_reneighbor = ntimestep) or call
+     invalidate_lists() if only neighbor->build_topology() is rerun.
+   A slot whose key does not match its atom's topology arrays (changed by a
+   command that does not know FAM) is treated as unset (counted, warned).
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS

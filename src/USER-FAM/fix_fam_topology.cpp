@@ -190,7 +190,7 @@ FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
   force_reneighbor = 1;
   next_reneighbor = -1;
   for (double &v : outvec) v = 0.0;
-  for (bigint &v : nchanged_setup) v = 0;
+  setup_logged = 0;
 
   maxpartner = MAX(1, atom->maxspecial);
   comm_forward = 1 + maxpartner;
@@ -313,7 +313,7 @@ void FixFAMTopology::init()
   double cutpair = force->pair ? force->pair->cutforce + neighbor->skin : 0.0;
   double cutghost = MAX(comm->cutghostuser, cutpair);
   double need = 3.0 * ycr_max + neighbor->skin;
-  if (cutghost < need)
+  if (cutghost < need * (1.0 - 1.0e-10))    // tolerate a cutoff printed with %.15g
     error->all(FLERR,
                "Fix fam/topology needs ghost atoms within 3 bond lengths: communication cutoff "
                "{:.8g} < 3*y_cr + skin = {:.8g}; use comm_modify cutoff {:.8g}",
@@ -358,7 +358,9 @@ void FixFAMTopology::setup_pre_neighbor()
   bigint all_added[3], all_removed[3];
   MPI_Allreduce(added, all_added, 3, MPI_LMP_BIGINT, MPI_SUM, world);
   MPI_Allreduce(removed, all_removed, 3, MPI_LMP_BIGINT, MPI_SUM, world);
-  if (me == 0) {
+  bigint nchange = 0;
+  for (int k = 0; k < 3; k++) nchange += all_added[k] + all_removed[k];
+  if (me == 0 && (nchange || !setup_logged)) {
     bigint nb = atom->nbonds, na = atom->nangles, nd = atom->ndihedrals, ni = atom->nimpropers;
     utils::logmesg(lmp,
                    "fix fam/topology: {} bonds, {} angles, {} dihedrals, {} impropers; setup "
@@ -367,7 +369,7 @@ void FixFAMTopology::setup_pre_neighbor()
                    nb, na, nd, ni, all_added[0], all_removed[0], all_added[1], all_removed[1],
                    all_added[2], all_removed[2]);
   }
-  for (int k = 0; k < 3; k++) nchanged_setup[k] = all_added[k] + all_removed[k];
+  setup_logged = 1;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -94,7 +94,7 @@ class FixFAMTopology : public Fix {
   // counters and cached output
   bigint nbroken, nformed;
   double outvec[8];
-  bigint nchanged_setup[3];
+  int setup_logged;    // the setup summary was printed once
 
   void allocate_peratom();
   void destroy_peratom();

@@ -108,6 +108,7 @@ void ImproperFAM::compute(int eflag, int vflag)
         S = switch_S(xs, dS);
         if (S <= 0.0) continue;    // (near-)collinear in-plane tee: term switched off
       }
+      if (!(Asq * wsq > 0.0)) continue;    // only reachable by under/overflow: switched off
       any = true;
 
       cross3(A, w, P);

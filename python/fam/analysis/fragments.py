@@ -40,7 +40,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
-from fam.datafile import AGG_MOL, WALL_MOL, WALL_TYPE  # noqa: F401  (AGG_MOL re-exported)
+from fam.datafile import WALL_MOL, WALL_TYPE
 
 REGIMES = ("unchanged", "restructured", "fragmented")
 

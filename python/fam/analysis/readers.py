@@ -126,25 +126,27 @@ def state_from_lammps(lmp) -> State:
     Positions are unwrapped with the image flags; bonds of type <= 0 (broken) are dropped.
     Velocities are in the run's units (nm/ns = m/s for units nano).
     """
-    import ctypes
-
     n = int(lmp.get_natoms())
     ids = np.ctypeslib.as_array(lmp.gather_atoms("id", 0, 1)).astype(np.int64).copy()
     types = np.ctypeslib.as_array(lmp.gather_atoms("type", 0, 1)).astype(np.int64).copy()
     mol = np.ctypeslib.as_array(lmp.gather_atoms("molecule", 0, 1)).astype(np.int64).copy()
     x = np.ctypeslib.as_array(lmp.gather_atoms("x", 1, 3)).reshape(n, 3).copy()
     v = np.ctypeslib.as_array(lmp.gather_atoms("v", 1, 3)).reshape(n, 3).copy()
-    img = np.ctypeslib.as_array(lmp.gather_atoms("image", 0, 1)).astype(np.int64)
-    # LAMMPS packs image flags as 10-bit fields (IMGBITS = 10, IMGMAX = 512)
-    ix = (img & 1023) - 512
-    iy = ((img >> 10) & 1023) - 512
-    iz = (img >> 20) - 512
+    # image flags packed in one imageint: IMGBITS-wide fields offset by IMGMAX
+    # (10 and 512 for the default -DLAMMPS_SMALLBIG build; gather_atoms type 0 needs 32 bits)
+    bits, mask, imax = (int(lmp.extract_setting(k)) for k in ("IMGBITS", "IMGMASK", "IMGMAX"))
+    if int(lmp.extract_setting("imageint")) == 4:
+        img = np.ctypeslib.as_array(lmp.gather_atoms("image", 0, 1)).astype(np.int64)
+        ix = (img & mask) - imax
+        iy = ((img >> bits) & mask) - imax
+        iz = (img >> (2 * bits)) - imax
+    else:                      # 64-bit image flags: rely on unwrapping along the bonds
+        ix = iy = iz = np.zeros(n, dtype=np.int64)
     boxlo, boxhi, _xy, _yz, _xz, per, _chg = lmp.extract_box()
     L = np.asarray(boxhi) - np.asarray(boxlo)
     x = x + np.stack([ix, iy, iz], axis=1) * L
     nb, blist = lmp.gather_bonds()
     bonds = np.ctypeslib.as_array(blist).reshape(-1, 3).astype(np.int64).copy() if nb \
         else np.zeros((0, 3), dtype=np.int64)
-    del ctypes
     return State(ids=ids, types=types, mol=mol, x=x, v=v, bonds=bonds, box_lengths=L,
                  periodic=tuple(bool(p) for p in per))

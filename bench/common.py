@@ -1,0 +1,98 @@
+"""Shared helpers of the FAM benchmarks (bench/*.py): machine description, aggregate cache,
+LAMMPS timing-breakdown parsing, markdown output.  Benchmarks report numbers; they are not
+timed tests."""
+
+from __future__ import annotations
+
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "benchmarks.md"
+CACHE = Path(os.environ.get("FAM_BENCH_CACHE", "/tmp/fam-bench-cache"))
+
+sys.path.insert(0, str(ROOT / "python"))
+
+
+def machine() -> str:
+    """One-line machine description: nproc, CPU model, load, LAMMPS/python versions."""
+    model = "?"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    load = " ".join(f"{x:.1f}" for x in os.getloadavg())
+    return (f"nproc={os.cpu_count()}, CPU {model}, load average {load} (1/5/15 min), "
+            f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
+            f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+
+
+def aggregate(n: int, d_p: float = 20.0, df: float = 2.2, seed: int = 1) -> Path:
+    """Path of a cached `fam generate --topology` aggregate of n particles (made if absent)."""
+    CACHE.mkdir(parents=True, exist_ok=True)
+    f = CACHE / f"agg_n{n}_dp{d_p:g}_df{df:g}_s{seed}.data"
+    if not f.is_file():
+        tmp = f.with_suffix(".tmp")
+        t = time.perf_counter()
+        subprocess.run(["fam", "generate", "--n", str(n), "--dp", f"{d_p:g}", "--df", f"{df:g}",
+                        "--seed", str(seed), "--topology", "-o", str(tmp)], check=True)
+        tmp.rename(f)
+        print(f"# generated {f.name} in {time.perf_counter() - t:.1f} s", file=sys.stderr)
+    return f
+
+
+_SECTION = re.compile(r"^(Pair|Bond|Neigh|Comm|Output|Modify|Other)\s*\|\s*([0-9.eE+-]+)")
+_LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+
+
+def timing_blocks(log: str | Path) -> list[dict]:
+    """Every run's timing breakdown of a LAMMPS log: [{'loop': s, 'steps': n, 'atoms': n,
+    'Pair': avg s, 'Bond': ..., ...}], in order.  Uses the 'min time' column... no: the
+    'avg time' column (2nd number) for every section."""
+    out, cur = [], None
+    for line in Path(log).read_text(errors="replace").splitlines():
+        m = _LOOP.match(line)
+        if m:
+            cur = {"loop": float(m[1]), "procs": int(m[2]), "steps": int(m[3]),
+                   "atoms": int(m[4])}
+            out.append(cur)
+            continue
+        if cur is not None:
+            parts = [p.strip() for p in line.split("|")]
+            if len(parts) >= 3 and parts[0] in ("Pair", "Bond", "Neigh", "Comm", "Output",
+                                                 "Modify", "Other"):
+                try:
+                    cur[parts[0]] = float(parts[2])   # avg time column
+                except ValueError:
+                    pass
+    return out
+
+
+def md_table(header: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for r in rows:
+        lines.append("| " + " | ".join(str(c) for c in r) + " |")
+    return "\n".join(lines)
+
+
+def write_section(name: str, text: str, doc: Path = DOC) -> None:
+    """Replace (or append) the block between <!-- BEGIN name --> and <!-- END name -->."""
+    begin, end = f"<!-- BEGIN {name} -->", f"<!-- END {name} -->"
+    block = f"{begin}\n{text.rstrip()}\n{end}"
+    old = doc.read_text() if doc.is_file() else "# Benchmarks\n"
+    if begin in old and end in old:
+        pre = old.split(begin)[0]
+        post = old.split(end, 1)[1]
+        new = pre + block + post
+    else:
+        new = old.rstrip() + "\n\n" + block + "\n"
+    doc.write_text(new)
+    print(f"# wrote section '{name}' of {doc}", file=sys.stderr)
