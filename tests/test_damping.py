@@ -129,7 +129,8 @@ def test_damped_dimer_decays_at_the_analytic_rate(new_lammps, tmp_path, newton):
     # energy balance: what the damping removed (its scalar) is what the dimer lost
     e0 = 0.5 * tu.MASS * (v ** 2).sum()
     balance = (lmp.get_thermo("etotal") + lmp.extract_fix("damp", 0, 0)) / e0 - 1.0
-    print(f"energy balance error {balance:.2e} (dissipated {lmp.extract_fix('damp', 0, 0) / e0:.3f} E0)")
+    dissipated = lmp.extract_fix("damp", 0, 0)
+    print(f"energy balance error {balance:.2e} (dissipated {dissipated / e0:.3f} E0)")
     assert abs(balance) < 1e-3
     assert lmp.extract_fix("damp", 0, 0) > 0.9 * e0
 

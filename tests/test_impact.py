@@ -284,3 +284,38 @@ def test_deck_reentrant_in_python(workdir, new_lammps):
         got.append(json.loads((workdir / f"py_{U:g}" / "summary.json").read_text()))
     assert [g["U"] for g in got] == [2.0, 40.0]
     assert got[0]["wall_bonds_final"] == 1 and got[1]["wall_bonds_final"] == 0
+
+
+@needs_plugin
+def test_render_pictures(workdir):
+    """fam render: an aggregate picture and an impact sequence from the deck's dump."""
+    from fam import render
+    p = P.case_params(10)
+    f = monomer_file(workdir / "monomer_dump.data", p)
+    _, out, s = impact(workdir, U=5, agg=f, wall_shift=0, dump=1, dump_every=200)
+    frames = render.read_dump(out / "dump.lammpstrj")
+    assert len(frames) >= 3 and frames[0]["step"] == 0
+    k = int(np.flatnonzero(frames[0]["types"] == 1)[0])
+    assert frames[0]["x"][k, 2] > frames[1]["x"][k, 2]  # falling toward the wall
+    seq = render.render_impact(out / "dump.lammpstrj", workdir / "seq.png", d_p=20, frames=3,
+                               dt=s["dt"])
+    agg = render.render_aggregate(AGG, workdir / "agg.png")
+    for png in (seq, agg):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+    with pytest.raises(FileNotFoundError):
+        render.read_dump(workdir / "missing.lammpstrj")
+
+
+def test_missing_plugin_is_reported(workdir, tmp_path):
+    """Without the plugin the deck stops at its style check, explaining why, writing nothing."""
+    import subprocess
+    from fam import lmp as famlmp
+    env = famlmp.subprocess_env()
+    env["LAMMPS_PLUGIN_PATH"] = str(tmp_path)  # an empty folder: no famplugin.so
+    out = workdir / "noplugin"
+    proc = subprocess.run([str(famlmp.lmp_binary()), "-in", str(DECK), "-nocite", "-log", "none",
+                           "-var", "fam_root", str(ROOT), "-var", "out", str(out)],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert "FAM plugin is NOT loaded" in proc.stdout and "is_available" in proc.stdout
+    assert not out.exists()

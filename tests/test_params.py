@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import math
-import subprocess
-import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from fam import cli
 from fam import params as P
-from fam import params_cli
 
 # SPEC.md section 3 reference table: case -> (k_s N/m (Table 1), y_cr nm, mass kg)
 REFERENCE = {
@@ -26,11 +27,17 @@ REFERENCE = {
 
 
 def fam_cli(*args, check=True):
-    proc = subprocess.run([sys.executable, "-m", "fam.cli", *args], capture_output=True,
-                          text=True, timeout=60)
-    if check and proc.returncode != 0:
-        raise AssertionError(proc.stderr)
-    return proc
+    """Run ``fam ARGS`` in-process; returns an object with returncode, stdout, stderr."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = cli.main([str(a) for a in args])
+        except SystemExit as exc:  # argparse errors
+            rc = exc.code
+    res = SimpleNamespace(returncode=rc, stdout=out.getvalue(), stderr=err.getvalue())
+    if check and rc != 0:
+        raise AssertionError(res.stderr)
+    return res
 
 
 @pytest.mark.parametrize("case", sorted(REFERENCE))

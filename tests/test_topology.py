@@ -274,12 +274,16 @@ def test_wallconfig_no_skips_wall_configurations(new_lammps, tmp_path):
 # --------------------------------------------------------------------------- references
 
 
-def test_references_of_new_configurations_equal_geometry_at_creation(new_lammps, tmp_path):
-    rng = np.random.default_rng(7)
-    x0, bonds = tu.random_aggregate(10, seed=7)
+@pytest.mark.parametrize("newton", ["on", "off"])
+@pytest.mark.parametrize("seed", [7, 8])
+def test_references_of_new_configurations_equal_geometry_at_creation(new_lammps, tmp_path,
+                                                                     newton, seed):
+    rng = np.random.default_rng(seed)
+    x0, bonds = tu.random_aggregate(10, seed=seed)
     types = np.ones(len(x0), int)
     coeffs = {"k_b": 300.0, "k_ub": 1.0, "k_t": 200.0, "k_p": 100.0}
-    lmp = start(new_lammps, tmp_path, x0, bonds, types, with_configs=True, coeffs=coeffs)
+    lmp = start(new_lammps, tmp_path, x0, bonds, types, with_configs=True, coeffs=coeffs,
+                newton=newton)
     lmp.command("run 0")   # styles capture the references of the data file's configurations
     old = tu.expected_topology(bonds, types)
     # bring a leaf into contact with another particle: new tees/torsions/inversions
@@ -460,6 +464,9 @@ def _error_message(new_lammps, tmp_path, edit, x=None, bonds=None, extra=None, r
     (lambda s: s.replace("special_bonds lj 0 1 1", "special_bonds lj 0 1 1 angle yes"),
      "angle/dihedral"),
     (lambda s: s.replace("fam/topology 1 ", "fam/topology 1 angletypes 1 5"), "angle type 5"),
+    (lambda s: s.replace("neigh_modify every 1 delay 0 check yes",
+                         "neigh_modify every 1 delay 0 check yes exclude type 1 1"),
+     "exclude type 1 1"),
 ])
 def test_bad_input_gives_clear_error(new_lammps, tmp_path, edit, message):
     assert message in _error_message(new_lammps, tmp_path, edit)

@@ -95,6 +95,8 @@ def test_collision_fragments_and_forms_bonds(runs):
             seen.add(u)
             stack.extend(adj.get(u, ()))
     assert ncomp >= 3, f"only {ncomp} fragments"
+    final_bonds = [(a, b) for _, a, b in tu.typed_sets(data)["bonds"]]
+    assert tu.typed_sets(data) == tu.expected_topology(final_bonds, data.types)
 
 
 @pytest.mark.parametrize("tag", ["on2", "on3", "off1", "off2", "off3"])
@@ -103,6 +105,9 @@ def test_same_events_and_final_state(runs, tag):
     data, ev, _ = runs[tag]
     np.testing.assert_array_equal(ev, ref_ev)
     assert tu.typed_sets(data) == tu.typed_sets(ref_data)
+    # and the parallel regeneration is exactly the enumeration of the final bond graph
+    final_bonds = [(a, b) for _, a, b in tu.typed_sets(data)["bonds"]]
+    assert tu.typed_sets(data) == tu.expected_topology(final_bonds, data.types)
     order = np.argsort(data.ids)
     ref_order = np.argsort(ref_data.ids)
     np.testing.assert_allclose(data.x[order], ref_data.x[ref_order], atol=1e-6, rtol=0)

@@ -305,6 +305,19 @@ void FixFAMTopology::init()
                    cut, b[0], b[1], r0b, b[2], ycr_max);
       }
     }
+    // neighbor exclusions also apply to the occasional list: they would hide contacts
+    for (auto &b : bondtype_args)
+      for (int m = 0; m < neighbor->nex_type; m++) {
+        const int e1 = neighbor->ex1_type[m], e2 = neighbor->ex2_type[m];
+        if ((e1 == b[0] && e2 == b[1]) || (e1 == b[1] && e2 == b[0]))
+          error->all(FLERR,
+                     "Fix fam/topology: neigh_modify exclude type {} {} hides the contacts that "
+                     "form bonds of type {}",
+                     e1, e2, b[2]);
+      }
+    if ((neighbor->nex_group || neighbor->nex_mol) && me == 0)
+      error->warning(FLERR, "Fix fam/topology: neigh_modify group/molecule exclusions also "
+                            "hide contacts from bond creation");
     neighbor->add_request(this, NeighConst::REQ_OCCASIONAL);
   }
 
@@ -408,7 +421,8 @@ void FixFAMTopology::post_integrate()
   MPI_Allgatherv(mine.data(), nmine, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(),
                  MPI_LMP_TAGINT, world);
   std::vector<std::array<tagint, 4>> events;    // kind, tag1 < tag2, bond type
-  for (int n = 0; n < ntotal; n += 4) events.push_back({all[n], all[n + 1], all[n + 2], all[n + 3]});
+  for (int n = 0; n < ntotal; n += 4)
+    events.push_back({all[n], all[n + 1], all[n + 2], all[n + 3]});
   std::sort(events.begin(), events.end());
   events.erase(std::unique(events.begin(), events.end()), events.end());
 
