@@ -250,3 +250,21 @@ def test_two_ranks_give_the_rows_of_one_rank(tiny, mpi):
         ranks = {r["rank"] for r in st.rows()}
     assert ranks == {0, 1}                   # both ranks computed impacts
     assert _stable_rows(db) == _stable_rows(tiny["ref"])
+
+
+@needs_deck
+def test_failed_impact_is_recorded_and_stays_pending(tmp_path):
+    """A deck error (unknown case) becomes a 'failures' row; the task is retried next time."""
+    from fam.campaign.mpi import run_campaign
+
+    cfg = CampaignConfig.from_dict({"name": "bad", "cases": [99], "velocities": [10],
+                                    "aggregates": ["inputs/aggregates/default.data"],
+                                    "orientations": 1})
+    db = tmp_path / "bad.sqlite"
+    for attempt in (1, 2):
+        info = run_campaign(cfg, db, verbose=False, use_mpi=False)
+        assert (info["ran"], info["failed"], info["done_before"]) == (0, 1, 0)
+        with ResultStore(db) as st:
+            assert st.count() == 0
+            fails = st.failures()
+        assert len(fails) == attempt and "unknown case" in fails[-1][1]

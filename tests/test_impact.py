@@ -235,6 +235,7 @@ def _two_particles(path: Path, bond_types: int):
     ({"agg": "NOBONDS"}, "no bonds"),
     ({"agg": "NOBONDTYPES"}, "declares no bonds"),
     ({"angle": 90}, "angle"),
+    ({"agg": "BADMASS"}, "not at contact"),
 ])
 def test_bad_input(workdir, bad, message):
     bad = dict(bad)
@@ -242,6 +243,11 @@ def test_bad_input(workdir, bad, message):
         bad["agg"] = _two_particles(workdir / "nobonds.data", 2)
     elif bad.get("agg") == "NOBONDTYPES":
         bad["agg"] = _two_particles(workdir / "nobondtypes.data", 0)
+    elif bad.get("agg") == "BADMASS":  # mass of type 1 not that of a d_p sphere
+        d = read_data(AGG)
+        d.masses[1] *= 2.0
+        write_data(workdir / "badmass.data", d)
+        bad["agg"] = workdir / "badmass.data"
     out = workdir / f"bad_{abs(hash(str(bad)))}"
     proc, _, s = impact(workdir, check=False, out=out, **bad)
     assert proc.returncode != 0

@@ -1,0 +1,241 @@
+"""Impact throughput through the Python campaign driver (benchmark, not a test).
+
+Wall time per complete impact (deck set-up incl. wall, run, in-process analysis) with
+fam.campaign.driver.ImpactRunner (one in-process LAMMPS instance, `clear` between impacts),
+for the 40-particle aggregates of case 10 (d_p = 20 nm) and case 1 (d_p = 5 nm) at 0.1, 10
+and 200 m/s, and the projected time of the full paper campaign (12 cases x 14 velocities x
+10 aggregates x 100 orientations = 168 000 impacts) on this machine with 2 ranks (perfect task
+farming: one impact per rank at a time).  Also: LAMMPS instance start-up cost, and the
+per-section split of the run time (LAMMPS timing breakdown summed over the deck's chunks).
+
+    python bench/bench_impact.py              # 2 cases x 3 speeds x --orient seeds, writes docs
+    python bench/bench_impact.py --quick      # case 10 at 10 m/s only, no docs
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from common import ROOT, machine, md_table, timing_blocks, write_section
+
+AGG = {1: ROOT / "inputs/aggregates/dp5_df2.2/agg_00.data",
+       10: ROOT / "inputs/aggregates/dp20_df2.2/agg_00.data"}
+# which measured case stands for which campaign case (same d_p => same dt, mass, tau_d)
+STANDS_FOR = {1: [1, 2, 3], 10: [6, 7, 8, 9, 10, 11, 12]}   # cases 4, 5 (d_p = 10): geometric mean
+CAMPAIGN_SPEEDS = 14
+PER_CASE_SPEED = 10 * 100
+
+
+def instance_startup(n: int = 3) -> float:
+    from fam.lmp import new_lammps
+
+    best = float("inf")
+    for _ in range(n):
+        t = time.perf_counter()
+        lmp = new_lammps()
+        lmp.close()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def section_split(runner_workdir: Path, case: int, U: float, seed: int) -> dict:
+    """Run the deck once more with a log file and sum the timing breakdown of its runs."""
+    from fam.lmp import new_lammps
+
+    log = Path(tempfile.mkdtemp(prefix="fam-bench-imp-")) / "log.lammps"
+    out = runner_workdir / f"split_c{case}_u{U:g}"
+    lmp = new_lammps(quiet=False, args=["-screen", "none", "-log", str(log), "-nocite"])
+    for k, v in {"U": f"{U:g}", "case": case, "agg": AGG[case], "seed": seed, "out": out,
+                 "fam_root": ROOT}.items():
+        lmp.command(f'variable {k} index "{v}"')
+    import os
+    old = os.getcwd()
+    os.chdir(ROOT)
+    t = time.perf_counter()
+    try:
+        lmp.file(str(ROOT / "inputs" / "impact.in"))
+    finally:
+        os.chdir(old)
+    wall = time.perf_counter() - t
+    lmp.close()
+    tot = {"wall": wall, "runs": 0, "steps": 0}
+    for b in timing_blocks(log):
+        tot["runs"] += 1
+        tot["steps"] += b["steps"]
+        for k, v in b.items():
+            if k not in ("procs", "steps", "atoms"):
+                tot[k] = tot.get(k, 0.0) + v
+    return tot
+
+
+VARIANTS = {
+    "deck default (neighbor bin, wall margin 1 d_p)": ({}, None),
+    "wall_margin_dp 0": ({"wall_margin_dp": 0}, None),
+    "neighbor nsq": ({}, ("bin", "nsq")),
+    "neighbor nsq + wall_margin_dp 0": ({"wall_margin_dp": 0}, ("bin", "nsq")),
+}
+
+
+def variants(case: int, U: float, tmax: float, repeat: int) -> list[list]:
+    """Per-step cost of deck variants (short runs, lmp binary, alternated, min kept)."""
+    import re
+    import subprocess
+
+    from fam.lmp import lmp_binary, subprocess_env
+
+    work = Path(tempfile.mkdtemp(prefix="fam-bench-var-"))
+    decks = {}
+    src = (ROOT / "inputs" / "impact.in").read_text()
+    for name, (_v, sub) in VARIANTS.items():
+        text = src
+        if sub:
+            text = re.sub(r"^(neighbor\s+\S+\s+)bin", r"\g<1>nsq", text, flags=re.M)
+        f = work / f"deck{len(decks)}.in"
+        f.write_text(text)
+        decks[name] = f
+    best = {}
+    for r in range(repeat):
+        for k, (name, (var, _s)) in enumerate(VARIANTS.items()):
+            out = work / f"o{k}_{r}"
+            log = work / f"log{k}_{r}"
+            cmd = [str(lmp_binary()), "-in", str(decks[name]), "-screen", "none", "-log",
+                   str(log), "-nocite", "-var", "U", f"{U:g}", "-var", "case", str(case),
+                   "-var", "agg", str(AGG[case]), "-var", "out", str(out), "-var", "tmax",
+                   f"{tmax:g}", "-var", "fam_root", str(ROOT)]
+            for kk, vv in var.items():
+                cmd += ["-var", kk, str(vv)]
+            t = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, env=subprocess_env(), check=False,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            wall = time.perf_counter() - t
+            blocks = timing_blocks(log)
+            steps = sum(b["steps"] for b in blocks)
+            loop = sum(b["loop"] for b in blocks)
+            natoms = max((b["atoms"] for b in blocks), default=0)
+            us = loop / max(steps, 1) * 1e6
+            old = best.get(name)
+            if old is None or us < old[0]:
+                best[name] = (us, wall - loop, natoms, steps)
+    return [[name, v[2], v[3], f"{v[0]:.1f}", f"{v[1]:.2f}"] for name, v in best.items()]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", type=int, nargs="+", default=[10, 1])
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.1, 10.0, 200.0])
+    ap.add_argument("--orient", type=int, default=1, help="orientation seeds per point")
+    ap.add_argument("--split", action="store_true", help="also the timing-section split "
+                    "(one extra impact per point with a LAMMPS log)")
+    ap.add_argument("--variants", action="store_true", help="only the deck-variant table "
+                    "(wall margin, neighbor nsq) on short runs of case 10 at 10 m/s")
+    ap.add_argument("--quick", action="store_true", help="case 10, 10 m/s, one seed")
+    ap.add_argument("--write", action="store_true")
+    a = ap.parse_args()
+    if a.quick:
+        a.cases, a.speeds, a.orient = [10], [10.0], 1
+
+    if a.variants:
+        mach = machine()
+        rows = variants(10, 10.0, 1.0, 3)
+        table = md_table(["variant (case 10, 10 m/s, first 1 ns + gap)", "atoms", "steps",
+                          "us/step (min of 3)", "set-up + analysis s (lmp, outside runs)"],
+                         rows)
+        print(table)
+        if a.write or not a.quick:
+            write_section("impact-variants", f"### Deck variants (per-step cost)\n\nMachine: "
+                          f"{mach}.\n\nCommand: `python bench/bench_impact.py --variants` "
+                          f"(copies of inputs/impact.in; `lmp` binary; -var tmax 1).\n\n"
+                          f"{table}\n")
+        return
+
+    from fam.campaign.config import Task
+    from fam.campaign.driver import ImpactRunner
+
+    mach = machine()
+    print("#", mach)
+    work = Path(tempfile.mkdtemp(prefix="fam-bench-impact-"))
+    start = instance_startup()
+    runner = ImpactRunner(work)
+    rows, per_case, per_case_cpu = [], {}, {}
+    for case in a.cases:
+        for U in a.speeds:
+            walls, cpus, steps, sims, regimes = [], [], [], [], []
+            for s in range(a.orient):
+                task = Task(index=0, key=f"c{case}_u{U:g}_s{s}", case=case, U=U,
+                            agg=str(AGG[case]), agg_index=0, orientation=s, seed=s + 1)
+                t, c = time.perf_counter(), time.process_time()
+                row = runner.run(task)
+                walls.append(time.perf_counter() - t)
+                cpus.append(time.process_time() - c)
+                summ = (row["observables"] or {}).get("summary") or {}
+                steps.append(summ.get("steps", 0))
+                sims.append(summ.get("t_simulated", 0.0))
+                regimes.append(row.get("regime"))
+                print(f"case {case} U {U:g} seed {s + 1}: {walls[-1]:.2f} s, "
+                      f"{steps[-1]} steps, {sims[-1]:.3g} ns, {regimes[-1]}", flush=True)
+            w = statistics.mean(walls)
+            st = statistics.mean(steps)
+            cpu = statistics.mean(cpus)
+            per_case.setdefault(case, []).append(w)
+            per_case_cpu.setdefault(case, []).append(cpu)
+            rows.append([case, f"{U:g}", a.orient, f"{w:.2f}", f"{cpu:.2f}",
+                         f"{st:.0f}", f"{statistics.mean(sims):.3g}",
+                         f"{w / max(st, 1) * 1e6:.0f}", ",".join(sorted(set(map(str, regimes))))])
+    runner.close()
+    table = md_table(["case", "U m/s", "impacts", "wall s/impact (mean)", "CPU s/impact",
+                      "steps",
+                      "simulated ns", "us/step (wall)", "regimes"], rows)
+    print(table)
+    # projection
+    proj_lines = []
+    for label, pc in (("wall time (as measured, loaded machine)", per_case),
+                      ("CPU time (what an otherwise idle 2-core machine would take)",
+                       per_case_cpu)):
+        mean_case = {c: statistics.mean(v) for c, v in pc.items()}
+        if not (1 in mean_case and 10 in mean_case):
+            continue
+        dp10 = (mean_case[1] * mean_case[10]) ** 0.5
+        total = (mean_case[1] * 3 + dp10 * 2 + mean_case[10] * 7) * CAMPAIGN_SPEEDS * PER_CASE_SPEED
+        hours = total / 2 / 3600
+        proj_lines.append(
+            f"- Projection from {label}: velocity-averaged cost (mean over the measured speeds) case 1 = "
+            f"{mean_case[1]:.2f} s (stands for cases 1-3), case 10 = {mean_case[10]:.2f} s "
+            f"(cases 6-12), cases 4-5 (d_p = 10 nm) the geometric mean {dp10:.2f} s; "
+            f"168 000 impacts = {total:.3g} core-s = **{hours:.0f} h on 2 ranks** "
+            f"(target 4 h: needs {hours / 4:.0f}x).")
+    split_rows = []
+    if a.split:
+        for case in a.cases:
+            for U in a.speeds:
+                t = section_split(work, case, U, 1)
+                loop = t.get("loop", 0.0)
+                split_rows.append([case, f"{U:g}", t["runs"], t["steps"], f"{t['wall']:.2f}",
+                                   f"{loop:.2f}"] +
+                                  [f"{100 * t.get(k, 0) / max(loop, 1e-12):.0f}%"
+                                   for k in ("Pair", "Bond", "Neigh", "Comm", "Modify",
+                                             "Output", "Other")])
+        split = md_table(["case", "U", "runs", "steps", "deck wall s", "sum loop s", "Pair",
+                          "Bond", "Neigh", "Comm", "Modify", "Output", "Other"], split_rows)
+        print(split)
+    print("\n".join(proj_lines))
+    print(f"LAMMPS instance start-up + close (in-process, with plugin): {start * 1e3:.0f} ms")
+    text = (f"## 2. Impact throughput (40-particle aggregates, Python driver)\n\n"
+            f"Machine: {mach}.\n\nCommand: `python bench/bench_impact.py"
+            f"{' --split' if a.split else ''}` (fam.campaign.driver.ImpactRunner, one "
+            f"in-process LAMMPS instance, `clear` between impacts; wall time includes deck "
+            f"set-up, wall, run and analysis; aggregates {AGG[10].relative_to(ROOT)} and "
+            f"{AGG[1].relative_to(ROOT)}).\n\n{table}\n\n" + "\n".join(proj_lines) +
+            f"\n\nLAMMPS instance start-up + close: {start * 1e3:.0f} ms.\n")
+    if split_rows:
+        text += f"\nTime split of the deck's runs (sum of LAMMPS timing breakdowns):\n\n{split}\n"
+    if not a.quick or a.write:
+        write_section("impact", text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,138 @@
+"""Time per step against N (40 to 1e5 particles) and MPI ranks (1, 2) (benchmark).
+
+A free aggregate (no wall: the impact deck's wall for N = 1e5 would hold ~2e6 wall spheres)
+with everything an impact step does: bond/angle/dihedral/improper_style fam (case 10),
+fix fam/topology (breaking + contact search), fix fam/damping, fix nve, the deck's neighbor
+and comm settings; random internal velocities (300 K, ~1 m/s) so the aggregate vibrates.
+Runs the `lmp` binary (`mpirun -np R` for R ranks), parses the LAMMPS timing breakdown, and
+reports us/step and us/(particle step).  N = 40 is inputs/aggregates/default.data; larger N
+are `fam generate --topology` aggregates; 1e5 is 10 disjoint copies of the 1e4 aggregate
+(`read_data ... add append shift`) unless --gen100k.
+
+    python bench/bench_scaling.py                 # N = 40, 1e3, 1e4, 1e5 x ranks 1, 2
+    python bench/bench_scaling.py --quick         # N = 40, 1e3, 1 rank, no docs
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import tempfile
+from pathlib import Path
+
+from common import ROOT, aggregate, machine, md_table, timing_blocks, write_section
+
+CASE10 = dict(ks=88934.60049, r0=20, ycr=20.07588584, kps=144041.8056, r0ps=12.5,
+              ycrps=12.59370674, kb=0.001, kub=50, kt=0.002, kp=2e-05, fpp=13.36478669,
+              fub=0.1336478669, fps=8.107136145, dt=0.00038, dp=20.0)
+
+
+def deck(files: list[tuple[Path, float]], steps: int, neigh: str) -> str:
+    p = CASE10
+    lines = ["units nano", "atom_style molecular", "boundary m m m",
+             "atom_modify sort 0 0.0"]
+    for k, (f, shift) in enumerate(files):
+        if k == 0:
+            lines.append(f"read_data {f}")
+        else:
+            lines.append(f"read_data {f} add append shift {shift} 0 0")
+    lines += [
+        "group agg type 1",
+        "special_bonds lj 0 1 1",
+        f"pair_style zero {p['ycr']}", "pair_coeff * *",
+        f"neighbor {0.2 * p['dp']} {neigh}",
+        "neigh_modify delay 0 every 1 check yes exclude type 2 2",
+        f"comm_modify cutoff {3 * p['ycr'] + 0.2 * p['dp']} vel yes",
+        "bond_style fam", f"bond_coeff 1 {p['ks']} {p['r0']} {p['ycr']}",
+        f"bond_coeff 2 {p['kps']} {p['r0ps']} {p['ycrps']}",
+        "angle_style fam", f"angle_coeff * {p['kb']} {p['kub']}",
+        "dihedral_style fam", f"dihedral_coeff * {p['kt']}",
+        "improper_style fam", f"improper_coeff * {p['kp']}",
+        f"timestep {p['dt']}",
+        "velocity agg create 300 4928459 dist gaussian mom yes rot yes",
+        "fix topo all fam/topology 1",
+        f"fix damp all fam/damping {p['fpp']} {p['fub']} {p['fps']}",
+        "fix nve agg nve",
+        "thermo_style custom step atoms bonds f_topo[1] f_topo[2]",
+        "thermo_modify norm no lost ignore", f"thermo {steps}",
+        "run 10",                       # set-up, reference capture, first neighbor build
+        f"run {steps}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def run_one(files, steps: int, ranks: int, neigh: str = "bin") -> dict:
+    from fam.lmp import lmp_binary, mpirun_binary, subprocess_env
+
+    work = Path(tempfile.mkdtemp(prefix="fam-scal-"))
+    (work / "in.scal").write_text(deck(files, steps, neigh))
+    cmd = [str(lmp_binary()), "-in", "in.scal", "-screen", "none", "-log", "log.lammps",
+           "-nocite"]
+    if ranks > 1:
+        cmd = [str(mpirun_binary()), "-np", str(ranks)] + cmd
+    subprocess.run(cmd, cwd=work, env=subprocess_env(), check=False,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    blocks = timing_blocks(work / "log.lammps")
+    if len(blocks) < 2:
+        raise RuntimeError(f"scaling run failed in {work}")
+    b = blocks[-1]
+    b["work"] = str(work)
+    return b
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[40, 1000, 10000, 100000])
+    ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--work", type=float, default=4e6,
+                    help="particle-steps per timed run (steps = max(20, work/N))")
+    ap.add_argument("--repeat", type=int, default=2, help="repetitions, minimum kept")
+    ap.add_argument("--gen100k", action="store_true",
+                    help="generate a true 1e5 aggregate instead of 10 copies of 1e4")
+    ap.add_argument("--neigh", default="bin", help="neighbor style (bin | nsq)")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--write", action="store_true")
+    a = ap.parse_args()
+    if a.quick:
+        a.sizes, a.ranks, a.work, a.repeat = [40, 1000], [1], 4e5, 1
+    mach = machine()
+    print("#", mach)
+    rows = []
+    base = None
+    for n in a.sizes:
+        if n == 40:
+            files = [(ROOT / "inputs/aggregates/default.data", 0.0)]
+        elif n == 100000 and not a.gen100k:
+            f = aggregate(10000)
+            files = [(f, 4000.0 * k) for k in range(10)]
+        else:
+            files = [(aggregate(n), 0.0)]
+        steps = max(20, int(a.work / n))
+        for r in a.ranks:
+            best = None
+            for _ in range(a.repeat):
+                b = run_one(files, steps, r, a.neigh)
+                if best is None or b["loop"] < best["loop"]:
+                    best = b
+            us = best["loop"] / best["steps"] * 1e6
+            per = us / best["atoms"]
+            if r == 1 and base is None:
+                base = (n, per)
+            split = " / ".join(f"{100 * best.get(k, 0) / best['loop']:.0f}"
+                               for k in ("Bond", "Neigh", "Comm", "Modify", "Other"))
+            rows.append([best["atoms"], r, best["steps"], f"{us:.1f}", f"{per:.3f}", split])
+            print(rows[-1], flush=True)
+    table = md_table(["N", "ranks", "steps", "us/step", "us/(particle step)",
+                      "% Bond / Neigh / Comm / Modify / Other"], rows)
+    print(table)
+    text = (f"## 3. Scaling: time per step vs N and MPI ranks (free aggregate, case 10 "
+            f"styles + fam/topology + fam/damping + nve, `neighbor 4 {a.neigh}`)\n\n"
+            f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py` "
+            f"(lmp binary, `mpirun -np R`, loop time of the timed run, best of {a.repeat}; "
+            f"1e5 = 10 disjoint copies of the 1e4 aggregate).\n\n{table}\n")
+    if not a.quick or a.write:
+        write_section(f"scaling-{a.neigh}", text)
+
+
+if __name__ == "__main__":
+    main()
