@@ -133,6 +133,10 @@ def main() -> None:
                     "(one extra impact per point with a LAMMPS log)")
     ap.add_argument("--variants", action="store_true", help="only the deck-variant table "
                     "(wall margin, neighbor nsq) on short runs of case 10 at 10 m/s")
+    ap.add_argument("--var-U", type=float, default=10.0, help="speed of --variants")
+    ap.add_argument("--var-tmax", type=float, default=1.0,
+                    help="tmax (ns) of --variants runs; 0 = the whole impact")
+    ap.add_argument("--var-repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="case 10, 10 m/s, one seed")
     ap.add_argument("--write", action="store_true")
     a = ap.parse_args()
@@ -141,15 +145,18 @@ def main() -> None:
 
     if a.variants:
         mach = machine()
-        rows = variants(10, 10.0, 1.0, 3)
-        table = md_table(["variant (case 10, 10 m/s, first 1 ns + gap)", "atoms", "steps",
-                          "us/step (min of 3)", "set-up + analysis s (lmp, outside runs)"],
+        rows = variants(10, a.var_U, a.var_tmax, a.var_repeat)
+        what = f"first {a.var_tmax:g} ns" if a.var_tmax > 0 else "whole impact"
+        table = md_table([f"variant (case 10, {a.var_U:g} m/s, {what})", "atoms", "steps",
+                          f"us/step (min of {a.var_repeat})", "set-up + analysis s (lmp, outside runs)"],
                          rows)
         print(table)
         if a.write or not a.quick:
-            write_section("impact-variants", f"### Deck variants (per-step cost)\n\nMachine: "
-                          f"{mach}.\n\nCommand: `python bench/bench_impact.py --variants` "
-                          f"(copies of inputs/impact.in; `lmp` binary; -var tmax 1).\n\n"
+            write_section(f"impact-variants-U{a.var_U:g}",
+                          f"### Deck variants (per-step cost)\n\nMachine: "
+                          f"{mach}.\n\nCommand: `python bench/bench_impact.py --variants "
+                          f"--var-U {a.var_U:g} --var-tmax {a.var_tmax:g} --var-repeat "
+                          f"{a.var_repeat}` (copies of inputs/impact.in; `lmp` binary).\n\n"
                           f"{table}\n")
         return
 

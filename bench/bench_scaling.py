@@ -27,7 +27,7 @@ CASE10 = dict(ks=88934.60049, r0=20, ycr=20.07588584, kps=144041.8056, r0ps=12.5
               fub=0.1336478669, fps=8.107136145, dt=0.00038, dp=20.0)
 
 
-def deck(files: list[tuple[Path, float]], steps: int, neigh: str) -> str:
+def deck(files: list[tuple[Path, float]], steps: int, neigh: str, temp: float) -> str:
     p = CASE10
     lines = ["units nano", "atom_style molecular", "boundary m m m",
              "atom_modify sort 0 0.0"]
@@ -49,7 +49,8 @@ def deck(files: list[tuple[Path, float]], steps: int, neigh: str) -> str:
         "dihedral_style fam", f"dihedral_coeff * {p['kt']}",
         "improper_style fam", f"improper_coeff * {p['kp']}",
         f"timestep {p['dt']}",
-        "velocity agg create 300 4928459 dist gaussian mom yes rot yes",
+        (f"velocity agg create {temp:g} 4928459 dist gaussian mom yes rot yes" if temp > 0
+         else "velocity agg set 0 0 0"),
         "fix topo all fam/topology 1",
         f"fix damp all fam/damping {p['fpp']} {p['fub']} {p['fps']}",
         "fix nve agg nve",
@@ -61,11 +62,11 @@ def deck(files: list[tuple[Path, float]], steps: int, neigh: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_one(files, steps: int, ranks: int, neigh: str = "bin") -> dict:
+def run_one(files, steps: int, ranks: int, neigh: str = "bin", temp: float = 300.0) -> dict:
     from fam.lmp import lmp_binary, mpirun_binary, subprocess_env
 
     work = Path(tempfile.mkdtemp(prefix="fam-scal-"))
-    (work / "in.scal").write_text(deck(files, steps, neigh))
+    (work / "in.scal").write_text(deck(files, steps, neigh, temp))
     cmd = [str(lmp_binary()), "-in", "in.scal", "-screen", "none", "-log", "log.lammps",
            "-nocite"]
     if ranks > 1:
@@ -77,6 +78,13 @@ def run_one(files, steps: int, ranks: int, neigh: str = "bin") -> dict:
         raise RuntimeError(f"scaling run failed in {work}")
     b = blocks[-1]
     b["work"] = str(work)
+    # topology events (bonds broken + formed) during the timed run, from its thermo rows
+    rows = []
+    for line in (work / "log.lammps").read_text().splitlines():
+        p = line.split()
+        if len(p) == 5 and all(t.lstrip("-").replace(".", "").isdigit() for t in p):
+            rows.append([float(t) for t in p])
+    b["events"] = int(rows[-1][3] + rows[-1][4] - rows[-2][3] - rows[-2][4]) if len(rows) >= 2 else -1
     return b
 
 
@@ -90,6 +98,9 @@ def main() -> None:
     ap.add_argument("--gen100k", action="store_true",
                     help="generate a true 1e5 aggregate instead of 10 copies of 1e4")
     ap.add_argument("--neigh", default="bin", help="neighbor style (bin | nsq)")
+    ap.add_argument("--temp", type=float, default=300.0,
+                    help="initial temperature (K) of the internal motion; 0 = static aggregate "
+                         "(no topology events: the pure per-step cost)")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--write", action="store_true")
     a = ap.parse_args()
@@ -111,7 +122,7 @@ def main() -> None:
         for r in a.ranks:
             best = None
             for _ in range(a.repeat):
-                b = run_one(files, steps, r, a.neigh)
+                b = run_one(files, steps, r, a.neigh, a.temp)
                 if best is None or b["loop"] < best["loop"]:
                     best = b
             us = best["loop"] / best["steps"] * 1e6
@@ -120,18 +131,20 @@ def main() -> None:
                 base = (n, per)
             split = " / ".join(f"{100 * best.get(k, 0) / best['loop']:.0f}"
                                for k in ("Bond", "Neigh", "Comm", "Modify", "Other"))
-            rows.append([best["atoms"], r, best["steps"], f"{us:.1f}", f"{per:.3f}", split])
+            rows.append([best["atoms"], r, best["steps"], best["events"], f"{us:.1f}",
+                         f"{per:.3f}", split])
             print(rows[-1], flush=True)
-    table = md_table(["N", "ranks", "steps", "us/step", "us/(particle step)",
+    table = md_table(["N", "ranks", "steps", "topology events", "us/step", "us/(particle step)",
                       "% Bond / Neigh / Comm / Modify / Other"], rows)
     print(table)
     text = (f"## 3. Scaling: time per step vs N and MPI ranks (free aggregate, case 10 "
-            f"styles + fam/topology + fam/damping + nve, `neighbor 4 {a.neigh}`)\n\n"
+            f"styles + fam/topology + fam/damping + nve, `neighbor 4 {a.neigh}`, "
+            f"{'internal motion ' + format(a.temp, 'g') + ' K' if a.temp > 0 else 'static: no motion, no topology events'})\n\n"
             f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py` "
             f"(lmp binary, `mpirun -np R`, loop time of the timed run, best of {a.repeat}; "
             f"1e5 = 10 disjoint copies of the 1e4 aggregate).\n\n{table}\n")
     if not a.quick or a.write:
-        write_section(f"scaling-{a.neigh}", text)
+        write_section(f"scaling-{a.neigh}-T{a.temp:g}", text)
 
 
 if __name__ == "__main__":
