@@ -238,10 +238,13 @@ def main() -> None:
             f"set-up, wall, run and analysis; aggregates {AGG[10].relative_to(ROOT)} and "
             f"{AGG[1].relative_to(ROOT)}).\n\n{table}\n\n" + "\n".join(proj_lines) +
             f"\n\nLAMMPS instance start-up + close: {start * 1e3:.0f} ms.\n")
-    if split_rows:
-        text += f"\nTime split of the deck's runs (sum of LAMMPS timing breakdowns):\n\n{split}\n"
     if not a.quick or a.write:
         write_section("impact", text)
+        if split_rows:
+            write_section("impact-split", f"### Where the run time goes (one impact per point, "
+                          f"seed 1)\n\nMachine: {mach}.\n\nCommand: `python "
+                          f"bench/bench_impact.py --split` (sum of the LAMMPS timing breakdowns "
+                          f"of the deck's chunk runs; in-process).\n\n{split}\n")
 
 
 if __name__ == "__main__":

@@ -32,13 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
         if module in done:
             continue
         done.add(module)
-        try:  # DEVELOPMENT ONLY: tolerate command modules not written yet (remove before release)
-            mod = importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
-            continue
-        mod.register(sub)
+        importlib.import_module(module).register(sub)
     return parser
 
 

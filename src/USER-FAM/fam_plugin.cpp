@@ -8,70 +8,35 @@
 
 #include "lammps.h"
 
-#if __has_include("angle_fam.h")
 #include "angle_fam.h"
-#define HAVE_ANGLE_FAM
-#endif
-#if __has_include("bond_fam.h")
 #include "bond_fam.h"
-#define HAVE_BOND_FAM
-#endif
-#if __has_include("dihedral_fam.h")
 #include "dihedral_fam.h"
-#define HAVE_DIHEDRAL_FAM
-#endif
-#if __has_include("fix_fam_damping.h")
 #include "fix_fam_damping.h"
-#define HAVE_FIX_FAM_DAMPING
-#endif
-#if __has_include("fix_fam_reference.h")
 #include "fix_fam_reference.h"
-#define HAVE_FIX_FAM_REFERENCE
-#endif
-#if __has_include("fix_fam_topology.h")
 #include "fix_fam_topology.h"
-#define HAVE_FIX_FAM_TOPOLOGY
-#endif
-#if __has_include("improper_fam.h")
 #include "improper_fam.h"
-#define HAVE_IMPROPER_FAM
-#endif
 
 using namespace LAMMPS_NS;
 
 namespace {
 const char *const FAM_AUTHOR = "FAM for LAMMPS developers";
 
-#ifdef HAVE_BOND_FAM
 void *bond_creator(void *lmp) { return new BondFAM(static_cast<LAMMPS *>(lmp)); }
-#endif
-#ifdef HAVE_ANGLE_FAM
 void *angle_creator(void *lmp) { return new AngleFAM(static_cast<LAMMPS *>(lmp)); }
-#endif
-#ifdef HAVE_DIHEDRAL_FAM
 void *dihedral_creator(void *lmp) { return new DihedralFAM(static_cast<LAMMPS *>(lmp)); }
-#endif
-#ifdef HAVE_IMPROPER_FAM
 void *improper_creator(void *lmp) { return new ImproperFAM(static_cast<LAMMPS *>(lmp)); }
-#endif
-#ifdef HAVE_FIX_FAM_REFERENCE
 void *fix_reference_creator(void *lmp, int argc, char **argv)
 {
   return new FixFAMReference(static_cast<LAMMPS *>(lmp), argc, argv);
 }
-#endif
-#ifdef HAVE_FIX_FAM_TOPOLOGY
 void *fix_topology_creator(void *lmp, int argc, char **argv)
 {
   return new FixFAMTopology(static_cast<LAMMPS *>(lmp), argc, argv);
 }
-#endif
-#ifdef HAVE_FIX_FAM_DAMPING
 void *fix_damping_creator(void *lmp, int argc, char **argv)
 {
   return new FixFAMDamping(static_cast<LAMMPS *>(lmp), argc, argv);
 }
-#endif
 
 void register_one(lammpsplugin_regfunc reg, void *lmp, void *handle, const char *style,
                   const char *name, const char *info, lammpsplugin_factory1 *v1,
@@ -95,34 +60,20 @@ void register_one(lammpsplugin_regfunc reg, void *lmp, void *handle, const char 
 extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
 {
   auto reg = (lammpsplugin_regfunc) regfunc;
-#ifdef HAVE_BOND_FAM
   register_one(reg, lmp, handle, "bond", "fam", "FAM harmonic bond (Eq. 4)", &bond_creator,
                nullptr);
-#endif
-#ifdef HAVE_ANGLE_FAM
   register_one(reg, lmp, handle, "angle", "fam", "FAM cos^2 bending + Urey-Bradley (Eq. 12, 25)",
                &angle_creator, nullptr);
-#endif
-#ifdef HAVE_DIHEDRAL_FAM
   register_one(reg, lmp, handle, "dihedral", "fam", "FAM cos^2 torsion (Eq. 16)",
                &dihedral_creator, nullptr);
-#endif
-#ifdef HAVE_IMPROPER_FAM
   register_one(reg, lmp, handle, "improper", "fam", "FAM three-term cos^2 inversion (Eq. 21)",
                &improper_creator, nullptr);
-#endif
-#ifdef HAVE_FIX_FAM_REFERENCE
   register_one(reg, lmp, handle, "fix", "FAM/REFERENCE",
                "FAM per-interaction reference values (internal)", nullptr,
                &fix_reference_creator);
-#endif
-#ifdef HAVE_FIX_FAM_TOPOLOGY
   register_one(reg, lmp, handle, "fix", "fam/topology",
                "FAM bond breaking/formation and tee/quadruple regeneration", nullptr,
                &fix_topology_creator);
-#endif
-#ifdef HAVE_FIX_FAM_DAMPING
   register_one(reg, lmp, handle, "fix", "fam/damping", "FAM pairwise damping (Eq. 10, 27, 29)",
                nullptr, &fix_damping_creator);
-#endif
 }
