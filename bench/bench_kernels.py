@@ -10,6 +10,7 @@ alternately `--repeat` times and the minimum is kept (robust to a loaded machine
 valgrind --tool=callgrind on the `lmp` binary.
 
     python bench/bench_kernels.py                  # N = 10 000, timer + callgrind, writes docs
+    python bench/bench_kernels.py --steps 2000     # the docs/benchmarks.md table (~15 min loaded)
     python bench/bench_kernels.py --n 100000 --no-callgrind
     python bench/bench_kernels.py --quick          # N = 2000, few steps, no docs
 """
@@ -173,7 +174,9 @@ def main() -> None:
               "FAM/stock (timer)", "instr/interaction/step (callgrind)", "FAM/stock (instr)"]
     table = md_table(header, rows)
     print(table)
-    cmd = "python bench/bench_kernels.py" + (f" --n {a.n}" if a.n != 10000 else "")
+    cmd = ("python bench/bench_kernels.py" + (f" --n {a.n}" if a.n != 10000 else "") +
+           (f" --steps {a.steps}" if a.steps != 400 else "") +
+           (f" --repeat {a.repeat}" if a.repeat != 5 else ""))
     text = (f"## 1. Kernel cost per interaction (N = {t['natoms']} aggregate, d_p = 20 nm, "
             f"D_f = 2.2)\n\nMachine: {mach}.\n\nCommand: `{cmd}` (timer: {a.repeat} alternating "
             f"repetitions of {steps} steps, minimum kept, all-zero-styles baseline "

@@ -84,7 +84,9 @@ def run_one(files, steps: int, ranks: int, neigh: str = "bin", temp: float = 300
         p = line.split()
         if len(p) == 5 and all(t.lstrip("-").replace(".", "").isdigit() for t in p):
             rows.append([float(t) for t in p])
-    b["events"] = int(rows[-1][3] + rows[-1][4] - rows[-2][3] - rows[-2][4]) if len(rows) >= 2 else -1
+    start = [r for r in rows if r[0] == 10.0]      # first row of the timed run (step 10)
+    b["events"] = (int(rows[-1][3] + rows[-1][4] - start[-1][3] - start[-1][4])
+                   if rows and start else -1)
     return b
 
 
@@ -103,6 +105,7 @@ def main() -> None:
                          "(no topology events: the pure per-step cost)")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--write", action="store_true")
+    ap.add_argument("--no-write", action="store_true", help="print only")
     a = ap.parse_args()
     if a.quick:
         a.sizes, a.ranks, a.work, a.repeat = [40, 1000], [1], 4e5, 1
@@ -123,27 +126,30 @@ def main() -> None:
             best = None
             for _ in range(a.repeat):
                 b = run_one(files, steps, r, a.neigh, a.temp)
-                if best is None or b["loop"] < best["loop"]:
+                if best is None or (b["loop"] * b.get("cpu_frac", 1.0) <
+                                    best["loop"] * best.get("cpu_frac", 1.0)):
                     best = b
             us = best["loop"] / best["steps"] * 1e6
             per = us / best["atoms"]
+            cpu_per = per * best.get("cpu_frac", float("nan"))
             if r == 1 and base is None:
                 base = (n, per)
             split = " / ".join(f"{100 * best.get(k, 0) / best['loop']:.0f}"
                                for k in ("Bond", "Neigh", "Comm", "Modify", "Other"))
             rows.append([best["atoms"], r, best["steps"], best["events"], f"{us:.1f}",
-                         f"{per:.3f}", split])
+                         f"{per:.3f}", f"{cpu_per:.3f}", split])
             print(rows[-1], flush=True)
-    table = md_table(["N", "ranks", "steps", "topology events", "us/step", "us/(particle step)",
+    table = md_table(["N", "ranks", "steps", "topology events", "us/step (wall)",
+                      "wall us/(particle step)", "CPU us/(particle step) (wall x CPU use)",
                       "% Bond / Neigh / Comm / Modify / Other"], rows)
     print(table)
     text = (f"## 3. Scaling: time per step vs N and MPI ranks (free aggregate, case 10 "
             f"styles + fam/topology + fam/damping + nve, `neighbor 4 {a.neigh}`, "
             f"{'internal motion ' + format(a.temp, 'g') + ' K' if a.temp > 0 else 'static: no motion, no topology events'})\n\n"
-            f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py` "
+            f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py --temp {a.temp:g}` "
             f"(lmp binary, `mpirun -np R`, loop time of the timed run, best of {a.repeat}; "
             f"1e5 = 10 disjoint copies of the 1e4 aggregate).\n\n{table}\n")
-    if not a.quick or a.write:
+    if (not a.quick or a.write) and not a.no_write:
         write_section(f"scaling-{a.neigh}-T{a.temp:g}", text)
 
 

@@ -55,8 +55,8 @@ _LOOP = re.compile(r"^Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps 
 
 def timing_blocks(log: str | Path) -> list[dict]:
     """Every run's timing breakdown of a LAMMPS log: [{'loop': s, 'steps': n, 'atoms': n,
-    'Pair': avg s, 'Bond': ..., ...}], in order.  Uses the 'min time' column... no: the
-    'avg time' column (2nd number) for every section."""
+    'Pair': avg s, 'Bond': ..., ..., 'cpu_frac': CPU use / wall}], in order (the 'avg time'
+    column of every section)."""
     out, cur = [], None
     for line in Path(log).read_text(errors="replace").splitlines():
         m = _LOOP.match(line)
@@ -64,6 +64,12 @@ def timing_blocks(log: str | Path) -> list[dict]:
             cur = {"loop": float(m[1]), "procs": int(m[2]), "steps": int(m[3]),
                    "atoms": int(m[4])}
             out.append(cur)
+            continue
+        if cur is not None and "% CPU use" in line:
+            try:
+                cur["cpu_frac"] = float(line.split("%")[0]) / 100.0
+            except ValueError:
+                pass
             continue
         if cur is not None:
             parts = [p.strip() for p in line.split("|")]

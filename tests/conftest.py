@@ -35,16 +35,22 @@ def new_lammps():
         lmp.close()
 
 
-def run_mpi(nprocs: int, argv: list[str], cwd: Path | None = None, timeout: float = 600,
-            check: bool = True) -> subprocess.CompletedProcess:
-    """Run ``argv`` under this environment's mpirun with ``nprocs`` ranks."""
-    cmd = [str(famlmp.mpirun_binary()), "-np", str(nprocs)] + [str(a) for a in argv]
+def _run(cmd: list[str], cwd: Path | None, timeout: float, check: bool
+         ) -> subprocess.CompletedProcess:
+    """Run ``cmd`` in the LAMMPS environment; with ``check`` a non-zero exit fails the test."""
     proc = subprocess.run(cmd, cwd=cwd, env=famlmp.subprocess_env(), capture_output=True,
                           text=True, timeout=timeout)
     if check and proc.returncode != 0:
         raise AssertionError(f"{' '.join(cmd)} failed ({proc.returncode}):\n"
                              f"{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
     return proc
+
+
+def run_mpi(nprocs: int, argv: list[str], cwd: Path | None = None, timeout: float = 600,
+            check: bool = True) -> subprocess.CompletedProcess:
+    """Run ``argv`` under this environment's mpirun with ``nprocs`` ranks."""
+    cmd = [str(famlmp.mpirun_binary()), "-np", str(nprocs)] + [str(a) for a in argv]
+    return _run(cmd, cwd, timeout, check)
 
 
 def run_lmp(input_file: Path | str, nprocs: int = 1, variables: dict | None = None,
@@ -55,12 +61,7 @@ def run_lmp(input_file: Path | str, nprocs: int = 1, variables: dict | None = No
     for k, v in (variables or {}).items():
         argv += ["-var", str(k), str(v)]
     if nprocs == 1:
-        proc = subprocess.run(argv, cwd=cwd, env=famlmp.subprocess_env(), capture_output=True,
-                              text=True, timeout=timeout)
-        if check and proc.returncode != 0:
-            raise AssertionError(f"{' '.join(argv)} failed ({proc.returncode}):\n"
-                                 f"{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
-        return proc
+        return _run(argv, cwd, timeout, check)
     return run_mpi(nprocs, argv, cwd=cwd, timeout=timeout, check=check)
 
 

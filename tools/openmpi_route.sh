@@ -41,7 +41,7 @@ BUILD="$CACHE/build"
 ENVDIR="$CACHE/env"
 log() { printf '[openmpi-route] %s\n' "$*" >&2; }
 die() { printf '[openmpi-route] ERROR: %s\n' "$*" >&2; exit 1; }
-hash_of() { sha256sum "$@" | sha256sum | cut -d' ' -f1; }
+hash_of() { cat "$@" | sha256sum | cut -d" " -f1; }  # contents only (not paths)
 hash_str() { printf '%s' "$1" | sha256sum | cut -d' ' -f1; }
 stamp_ok() { [ -f "$1" ] && [ "$(cat "$1")" = "$2" ]; }
 

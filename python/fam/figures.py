@@ -39,14 +39,29 @@ YLABEL = {"rg_ratio": r"$\langle R_g\rangle / \langle R_{g,0}\rangle$",
 def case_label(case: int) -> str:
     """Legend label of a case from ``inputs/fam_cases.json`` (gamma_p, d_p, D_f, label)."""
     try:
-        from fam.params import load_cases
+        from fam.params import NANO, load_cases
 
         c = load_cases()["cases"][str(case)]
         extra = f", {c['label']}" if c.get("label") else ""
-        return (f"case {case}: $\\gamma_p$={c['gamma_p']:g}, $d_p$={c['d_p'] * 1e9:g} nm, "
+        return (f"case {case}: $\\gamma_p$={c['gamma_p']:g}, "
+                f"$d_p$={c['d_p'] * NANO['length']:g} nm, "
                 f"$D_f$={c['D_f']:g}{extra}")
     except Exception:  # noqa: BLE001
         return f"case {case}"
+
+
+def _save(fig, out: Path, name: str) -> list:
+    """Lay out ``fig``, write it as ``out/name.png`` and ``.pdf``, close it; returns the paths."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    paths = []
+    for ext in ("png", "pdf"):
+        p = out / f"{name}.{ext}"
+        fig.savefig(p, dpi=150)
+        paths.append(p)
+    plt.close(fig)
+    return paths
 
 
 def plot_figure(stats: list[dict], key: str, cases, title: str, out: Path, name: str) -> list:
@@ -76,14 +91,7 @@ def plot_figure(stats: list[dict], key: str, cases, title: str, out: Path, name:
     ax.set_title(f"{title}  (>= {n} impacts per point)", fontsize=10)
     ax.legend(fontsize=7, loc="best")
     ax.grid(True, which="both", alpha=0.25)
-    fig.tight_layout()
-    paths = []
-    for ext in ("png", "pdf"):
-        p = out / f"{name}.{ext}"
-        fig.savefig(p, dpi=150)
-        paths.append(p)
-    plt.close(fig)
-    return paths
+    return _save(fig, out, name)
 
 
 def plot_regime_map(stats: list[dict], out: Path, name: str = "regime_map") -> list:
@@ -123,14 +131,7 @@ def plot_regime_map(stats: list[dict], out: Path, name: str = "regime_map") -> l
                        Patch(color=(0.84, 0.15, 0.16), label="fragmented (% shown)")],
               fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3)
     ax.set_title("regime fractions (colour = mix of the three)", fontsize=10)
-    fig.tight_layout()
-    paths = []
-    for ext in ("png", "pdf"):
-        p = out / f"{name}.{ext}"
-        fig.savefig(p, dpi=150)
-        paths.append(p)
-    plt.close(fig)
-    return paths
+    return _save(fig, out, name)
 
 
 def make_figures(db: str | Path, out: str | Path, campaign: str | None = None,

@@ -14,6 +14,8 @@ as ``convention="fracval"``.
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components as _cc
 from scipy.spatial import cKDTree
 
 #: relative tolerance that defines "touching": |r - d_p| <= CONTACT_RTOL * d_p
@@ -51,7 +53,7 @@ def radius_of_gyration(x: np.ndarray, a: float | None = None,
     if convention == "fracval":
         if a is None:
             raise ValueError("radius_of_gyration: convention 'fracval' needs the sphere radius a")
-        return float(np.sqrt(rg2 + 0.6 * a * a))
+        return float(np.sqrt(rg2 + 0.6 * a ** 2))
     raise ValueError(f"radius_of_gyration: unknown convention '{convention}' "
                      "(expected 'centres' or 'fracval')")
 
@@ -84,24 +86,43 @@ def overlapping_pairs(x: np.ndarray, d_p: float, rtol: float = CONTACT_RTOL) -> 
     return pairs[d < d_p * (1.0 - rtol)]
 
 
+def component_labels(n: int, pairs: np.ndarray) -> np.ndarray:
+    """Connected-component label of each of ``n`` nodes given index pairs (graph edges).
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes (0..n-1).
+    pairs : (M, 2) int array
+        Edges as node indices.
+
+    Returns
+    -------
+    (n,) int array
+        Labels 0..n_components-1, numbered by decreasing component size, ties broken by the
+        smallest member index (deterministic).
+    """
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    ncomp, lab = _cc(g, directed=False)
+    sizes = np.bincount(lab, minlength=ncomp)
+    first = np.full(ncomp, n)
+    np.minimum.at(first, lab, np.arange(n))
+    order = np.lexsort((first, -sizes))         # size descending, then first member
+    relabel = np.empty(ncomp, dtype=np.int64)
+    relabel[order] = np.arange(ncomp)
+    return relabel[lab]
+
+
 def connected_components(n: int, pairs: np.ndarray) -> list[list[int]]:
-    """Connected components (lists of indices, largest first) of a graph on ``n`` nodes."""
-    parent = list(range(n))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, j in np.asarray(pairs, dtype=int).reshape(-1, 2):
-        ri, rj = find(int(i)), find(int(j))
-        if ri != rj:
-            parent[max(ri, rj)] = min(ri, rj)
-    comps: dict[int, list[int]] = {}
-    for i in range(n):
-        comps.setdefault(find(i), []).append(i)
-    return sorted(comps.values(), key=lambda c: (-len(c), c[0]))
+    """Connected components (lists of indices ascending, largest first, ties by the smallest
+    member) of a graph on ``n`` nodes; the lists of :func:`component_labels`."""
+    if n == 0:
+        return []
+    lab = component_labels(n, pairs)
+    order = np.argsort(lab, kind="stable")
+    ends = np.cumsum(np.bincount(lab))[:-1]
+    return [[int(i) for i in c] for c in np.split(order, ends)]
 
 
 def coordination_number(n: int, pairs: np.ndarray) -> float:

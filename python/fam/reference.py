@@ -100,6 +100,19 @@ def _scatter(forces: np.ndarray, idx: np.ndarray, grad: np.ndarray) -> None:
     np.subtract.at(forces, idx, grad)
 
 
+def _springs(x: np.ndarray, f: np.ndarray, i: np.ndarray, j: np.ndarray, k, r0) -> np.ndarray:
+    """Harmonic springs 1/2 k (|x_j - x_i| - r0)^2 between rows i and j.
+
+    Subtracts their gradient from ``f`` in place and returns the per-spring energies.
+    """
+    d = x[j] - x[i]
+    r = _norm(d)
+    g = (k * (r - r0) / r)[:, None] * d  # dE/dx_j
+    _scatter(f, j, g)
+    _scatter(f, i, -g)
+    return 0.5 * k * (r - r0) ** 2
+
+
 # --------------------------------------------------------------------------- bond
 def bond_energy_forces(positions, bonds, k_s, r0):
     """Harmonic bond springs V_s = 1/2 k_s (r_ij - r0)^2 (paper Eq. 4).
@@ -127,13 +140,7 @@ def bond_energy_forces(positions, bonds, k_s, r0):
     f = np.zeros_like(x)
     if len(b) == 0:
         return 0.0, f
-    k, r0 = _rows(k_s, len(b)), _rows(r0, len(b))
-    d = x[b[:, 1]] - x[b[:, 0]]
-    r = _norm(d)
-    e = 0.5 * k * (r - r0) ** 2
-    g = (k * (r - r0) / r)[:, None] * d  # dE/dx_j
-    _scatter(f, b[:, 1], g)
-    _scatter(f, b[:, 0], -g)
+    e = _springs(x, f, b[:, 0], b[:, 1], _rows(k_s, len(b)), _rows(r0, len(b)))
     return float(e.sum()), f
 
 
@@ -179,12 +186,7 @@ def angle_energy_forces(positions, angles, k_b, k_ub, cos_theta0, r0_ik):
     _scatter(f, t[:, 0], gu)
     _scatter(f, t[:, 2], gv)
     _scatter(f, t[:, 1], -(gu + gv))
-    d = x[t[:, 2]] - x[t[:, 0]]
-    r = _norm(d)
-    eub = 0.5 * kub * (r - r0) ** 2
-    g = (kub * (r - r0) / r)[:, None] * d
-    _scatter(f, t[:, 2], g)
-    _scatter(f, t[:, 0], -g)
+    eub = _springs(x, f, t[:, 0], t[:, 2], kub, r0)
     return float(eb.sum() + eub.sum()), f
 
 
@@ -207,23 +209,31 @@ def _dihedral_geometry(x, q):
     dcos = (-dp, dp - dr, dr - ds, ds)
     zero = np.zeros_like(p)
     # tee a-b-c: vectors b->a = -p, b->c = r ; tee b-c-d: c->b = -r, c->d = s
-    c1, g1m, g1r = _cos_grad(-p, r)
-    S1, dS1 = switch(1.0 - c1**2)
-    w1 = (dS1 * -2.0 * c1)[:, None]
-    dp1, dr1 = -w1 * g1m, w1 * g1r            # d S1 / d p, d S1 / d r
+    S1, dp1, dr1 = _chain_tee_switch(p, r)
     sw1 = (S1, (-dp1, dp1 - dr1, dr1, zero))
-    c2, g2m, g2s = _cos_grad(-r, s)
-    S2, dS2 = switch(1.0 - c2**2)
-    w2 = (dS2 * -2.0 * c2)[:, None]
-    dr2, ds2 = -w2 * g2m, w2 * g2s
+    S2, dr2, ds2 = _chain_tee_switch(r, s)
     sw2 = (S2, (zero, -dr2, dr2 - ds2, ds2))
     return cphi, dcos, sw1, sw2
+
+
+def _chain_tee_switch(p, r):
+    """Switch S(sin^2) of the tee between consecutive chain bonds p and r (vertex at the end
+    of p, vectors -p and r from it) and its gradients dS/dp, dS/dr."""
+    c, gm, gr = _cos_grad(-p, r)
+    S, dS = switch(1.0 - c**2)
+    w = (dS * -2.0 * c)[:, None]
+    return S, -w * gm, w * gr
 
 
 def _tee_sin2(x, a, c, b):
     """sin^2 of the tee angle a-c-b (vertex c) for index arrays a, c, b."""
     cth, _, _ = _cos_grad(x[a] - x[c], x[b] - x[c])
     return 1.0 - cth**2
+
+
+def _inversion_active(x, m, ci, ck):
+    """Mask of impropers m (centre first) whose in-plane tee ci-centre-ck switch is non-zero."""
+    return _tee_sin2(x, m[:, ci], m[:, 0], m[:, ck]) > X_LO
 
 
 def _dihedral_active(x, q):
@@ -341,7 +351,7 @@ def improper_energy_forces(positions, impropers, k_p, cos_xi0):
     c0 = np.broadcast_to(np.asarray(cos_xi0, dtype=float), (len(m), 3))
     energy = 0.0
     for t, (ci, ck, cl) in enumerate(IMPROPER_TERMS):
-        act = (_tee_sin2(x, m[:, ci], m[:, 0], m[:, ck]) > X_LO) & np.isfinite(c0[:, t])
+        act = _inversion_active(x, m, ci, ck) & np.isfinite(c0[:, t])
         if not act.any():
             continue
         mm, k, ref = m[act], kp[act], c0[act, t]
@@ -432,22 +442,22 @@ def reference_values(positions, topology) -> dict[str, np.ndarray]:
     """
     x = np.asarray(positions, dtype=float)
     out = {}
-    t = np.asarray(topology.get("angles", np.zeros((0, 3))), dtype=int).reshape(-1, 3)
+    t = _topo_rows(topology, "angles", 3)
     cth, _, _ = _cos_grad(x[t[:, 0]] - x[t[:, 1]], x[t[:, 2]] - x[t[:, 1]])
     out["angles"] = np.column_stack([cth, _norm(x[t[:, 2]] - x[t[:, 0]])]).reshape(-1, 2)
-    q = np.asarray(topology.get("dihedrals", np.zeros((0, 4))), dtype=int).reshape(-1, 4)
+    q = _topo_rows(topology, "dihedrals", 4)
     cphi = np.full(len(q), UNSET)
     if len(q):
         act = _dihedral_active(x, q)
         if act.any():
             cphi[act] = _dihedral_geometry(x, q[act])[0]
     out["dihedrals"] = cphi
-    m = np.asarray(topology.get("impropers", np.zeros((0, 4))), dtype=int).reshape(-1, 4)
+    m = _topo_rows(topology, "impropers", 4)
     cxi = np.full((len(m), 3), UNSET)
     for term, (ci, ck, cl) in enumerate(IMPROPER_TERMS):
         if not len(m):
             break
-        act = _tee_sin2(x, m[:, ci], m[:, 0], m[:, ck]) > X_LO
+        act = _inversion_active(x, m, ci, ck)
         if act.any():
             mm = m[act]
             cxi[act, term] = _inversion_term(x, mm[:, 0], mm[:, ci], mm[:, ck], mm[:, cl])[0]
@@ -483,8 +493,13 @@ def _coeff_rows(spec, types: np.ndarray, ncoef: int) -> np.ndarray:
     return np.tile(row, (len(types), 1))
 
 
+def _topo_rows(topology, key, width):
+    """Row-index array (M, width) of ``topology[key]`` (none if the key is missing)."""
+    return np.asarray(topology.get(key, np.zeros((0, width))), dtype=int).reshape(-1, width)
+
+
 def _topo(topology, key, width):
-    arr = np.asarray(topology.get(key, np.zeros((0, width))), dtype=int).reshape(-1, width)
+    arr = _topo_rows(topology, key, width)
     types = np.asarray(topology.get(key[:-1] + "_types", np.ones(len(arr))), dtype=int)
     return arr, types
 

@@ -87,19 +87,15 @@ void DihedralFAM::compute(int eflag, int vflag)
     Asq = lensq3(A);
     Bsq = lensq3(B);
     // fast path: both tee angles inside [10, 170] deg -> S1 = S2 = 1, no dS terms
-    const bool full = Asq >= SW_XHI * b1sq * b2sq && Bsq >= SW_XHI * b2sq * b3sq;
+    const bool full = tee_full(Asq, b1sq, b2sq) && tee_full(Bsq, b2sq, b3sq);
     double i12 = 0.0, i23 = 0.0;
     sw = 1.0;
     S1 = S2 = 1.0;
     dS1 = dS2 = 0.0;
     x1s = x2s = 0.0;
     if (!full) {
-      i12 = 1.0 / (b1sq * b2sq);
-      i23 = 1.0 / (b2sq * b3sq);
-      x1s = Asq * i12;
-      x2s = Bsq * i23;
-      S1 = switch_S(x1s, dS1);
-      S2 = switch_S(x2s, dS2);
+      S1 = tee_switch(Asq, b1sq, b2sq, i12, x1s, dS1);
+      S2 = tee_switch(Bsq, b2sq, b3sq, i23, x2s, dS2);
       sw = S1 * S2;
       if (sw <= 0.0) continue;    // (near-)collinear tee: term and force are zero
     }

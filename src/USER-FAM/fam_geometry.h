@@ -80,10 +80,19 @@ namespace FAMGeom {
     return u2 * u * (u * (6.0 * u - 15.0) + 10.0);
   }
 
-  inline double switch_S(double x)
+  // switch of the tee angle between bonds u and v from Asq = |u x v|^2, usq = |u|^2 and
+  // vsq = |v|^2 (one code for the styles and the reference values, so both agree bit for bit).
+  // tee_full: the angle is inside [10, 170] deg, S = 1 and dS/dx = 0 exactly (fast path, no
+  // division).  tee_switch, for the other tees: inv = 1/(usq vsq), x = Asq inv = sin^2 of the
+  // angle; returns S(x) and dSdx = dS/dx.
+  inline bool tee_full(double Asq, double usq, double vsq) { return Asq >= SW_XHI * usq * vsq; }
+
+  inline double tee_switch(double Asq, double usq, double vsq, double &inv, double &x,
+                           double &dSdx)
   {
-    double d;
-    return switch_S(x, d);
+    inv = 1.0 / (usq * vsq);
+    x = Asq * inv;
+    return switch_S(x, dSdx);
   }
 
   // sin^2 of the angle between u and v (0 if either has zero length)
@@ -130,10 +139,13 @@ namespace FAMGeom {
     if (b1sq == 0.0 || b2sq == 0.0 || b3sq == 0.0) return false;
     const double Asq = lensq3(A), Bsq = lensq3(B);
     // same floating-point expressions as DihedralFAM::compute()
-    if (Asq >= SW_XHI * b1sq * b2sq && Bsq >= SW_XHI * b2sq * b3sq)
+    if (tee_full(Asq, b1sq, b2sq) && tee_full(Bsq, b2sq, b3sq)) {
       sw = 1.0;
-    else
-      sw = switch_S(Asq * (1.0 / (b1sq * b2sq))) * switch_S(Bsq * (1.0 / (b2sq * b3sq)));
+    } else {
+      double inv, x, dS;
+      const double S1 = tee_switch(Asq, b1sq, b2sq, inv, x, dS);
+      sw = S1 * tee_switch(Bsq, b2sq, b3sq, inv, x, dS);
+    }
     if (sw <= 0.0 || !(Asq * Bsq > 0.0)) return false;
     cosphi = dot3(A, B) * (1.0 / std::sqrt(Asq * Bsq));
     return true;
@@ -154,10 +166,12 @@ namespace FAMGeom {
     cross3(u, v, A);
     const double Asq = lensq3(A);
     // same floating-point expressions as ImproperFAM::compute()
-    if (Asq >= SW_XHI * usq * vsq)
+    if (tee_full(Asq, usq, vsq)) {
       sw = 1.0;
-    else
-      sw = switch_S(Asq * (1.0 / (usq * vsq)));
+    } else {
+      double inv, x, dS;
+      sw = tee_switch(Asq, usq, vsq, inv, x, dS);
+    }
     if (sw <= 0.0 || !(Asq * wsq > 0.0)) return false;
     cross3(A, w, P);
     cosxi = std::sqrt(lensq3(P) * (1.0 / (Asq * wsq)));

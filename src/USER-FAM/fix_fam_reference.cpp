@@ -1,8 +1,13 @@
 /* ----------------------------------------------------------------------
    FAM for LAMMPS: per-interaction reference values (see fix_fam_reference.h).
 
-   Storage: ref[kind][i][m*NVAL+v] and key[kind][i][m*NATOM+a] are parallel
-   to atom->angle_*[i][m] (dihedral, improper).  A slot whose key differs
+   Storage: ref[kind][i][m*NVAL+v] and key[kind][i][m] are parallel to
+   atom->angle_*[i][m] (dihedral, improper); the key is tag_key() of the
+   interaction's tags (64-bit hash, never 0; 0 = unstamped), the exchange and
+   restart buffers carry the tags themselves.  Rows are allocated for
+   atom->nmax atoms (LAMMPS grows it in chunks of 16384) but initialised only
+   when first touched (init_rows: rows [0, ninit)), so untouched rows cost no
+   resident memory and no clearing time.  A slot whose key differs
    from the atom's current topology tags was moved or replaced by a command
    that does not know about FAM: its values are treated as unset (and
    recaptured); the number of such slots is reported once per neighbor
@@ -34,7 +39,7 @@ static const char *const KINDNAME[3] = {"angle", "dihedral", "improper"};
 /* ---------------------------------------------------------------------- */
 
 FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), listref(nullptr), nlost(0), nmax_fix(0)
+    Fix(lmp, narg, arg), listref(nullptr), nlost(0), nmax_fix(0), ninit(0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix FAM/REFERENCE command: takes no arguments");
   if (atom->molecular != Atom::MOLECULAR)
@@ -63,8 +68,7 @@ FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
   maxslot[DIHEDRAL] = atom->dihedral_per_atom;
   maxslot[IMPROPER] = atom->improper_per_atom;
 
-  grow_arrays(atom->nmax);
-  for (int i = 0; i < atom->nmax; i++) set_arrays(i);
+  grow_arrays(atom->nmax);    // rows are initialised on first access (init_rows)
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
 }
@@ -187,10 +191,10 @@ void FixFAMReference::capture(int kind, int n, const double *values)
     if (i >= nlocal) continue;
     const int m = find_slot(kind, i, tags);
     if (m < 0) continue;
+    if (i >= ninit) init_rows(i + 1);
     double *r = &ref[kind][i][m * nv];
-    tagint *kk = &key[kind][i][m * na];
     for (int v = 0; v < nv; v++) r[v] = values[v];
-    for (int b = 0; b < na; b++) kk[b] = tags[b];
+    key[kind][i][m] = tag_key(tags, na);
   }
 }
 
@@ -201,6 +205,7 @@ double *FixFAMReference::slot_ref(int kind, int i, int m)
   if (m < 0 || m >= maxslot[kind] || i < 0 || i >= atom->nmax)
     error->one(FLERR, "Fix FAM/REFERENCE: {} slot {} of atom index {} out of range",
                KINDNAME[kind], m, i);
+  if (i >= ninit) init_rows(i + 1);
   return &ref[kind][i][m * NVAL[kind]];
 }
 
@@ -213,8 +218,9 @@ void FixFAMReference::set_slot(int kind, int i, int m, const double *values)
   int *num, **type;
   tagint **at[4];
   topo_arrays(kind, num, type, at);
-  tagint *kk = &key[kind][i][m * NATOM[kind]];
-  for (int a = 0; a < NATOM[kind]; a++) kk[a] = at[a][i][m];
+  tagint tags[4];
+  for (int a = 0; a < NATOM[kind]; a++) tags[a] = at[a][i][m];
+  key[kind][i][m] = tag_key(tags, NATOM[kind]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -223,8 +229,7 @@ void FixFAMReference::clear_slot(int kind, int i, int m)
 {
   double *r = slot_ref(kind, i, m);
   for (int v = 0; v < NVAL[kind]; v++) r[v] = FAM_UNSET;
-  tagint *kk = &key[kind][i][m * NATOM[kind]];
-  for (int a = 0; a < NATOM[kind]; a++) kk[a] = 0;
+  key[kind][i][m] = 0;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -235,9 +240,7 @@ void FixFAMReference::copy_slot(int kind, int i, int from, int to)
   double *rf = slot_ref(kind, i, from);
   double *rt = slot_ref(kind, i, to);
   for (int v = 0; v < NVAL[kind]; v++) rt[v] = rf[v];
-  tagint *kf = &key[kind][i][from * NATOM[kind]];
-  tagint *kt = &key[kind][i][to * NATOM[kind]];
-  for (int a = 0; a < NATOM[kind]; a++) kt[a] = kf[a];
+  key[kind][i][to] = key[kind][i][from];
 }
 
 /* ---------------------------------------------------------------------- */
@@ -257,13 +260,9 @@ double *FixFAMReference::find_ref(int kind, const int *atoms)
     if (force->newton_bond && a != 1) continue;
     const int m = find_slot(kind, i, tags);
     if (m < 0) continue;
-    const tagint *kk = &key[kind][i][m * na];
-    bool zero = true, match = true;
-    for (int b = 0; b < na; b++) {
-      if (kk[b] != 0) zero = false;
-      if (kk[b] != tags[b]) match = false;
-    }
-    if (match || zero) return &ref[kind][i][m * NVAL[kind]];
+    if (i >= ninit) init_rows(i + 1);
+    const bigint kk = key[kind][i][m];
+    if (kk == 0 || kk == tag_key(tags, na)) return &ref[kind][i][m * NVAL[kind]];
     return dummy[kind];
   }
   return nullptr;
@@ -276,7 +275,7 @@ double FixFAMReference::memory_usage()
   double bytes = 0.0;
   for (int k = 0; k < NKIND; k++) {
     bytes += (double) nmax_fix * maxslot[k] *
-        (NVAL[k] * sizeof(double) + NATOM[k] * sizeof(tagint));
+        (NVAL[k] * sizeof(double) + sizeof(bigint));
     bytes += (double) maxlist[k] * sizeof(double *);
   }
   return bytes;
@@ -289,20 +288,60 @@ void FixFAMReference::grow_arrays(int nmax)
   for (int k = 0; k < NKIND; k++) {
     if (maxslot[k] <= 0) continue;
     memory->grow(ref[k], nmax, maxslot[k] * NVAL[k], "fam/reference:ref");
-    memory->grow(key[k], nmax, maxslot[k] * NATOM[k], "fam/reference:key");
+    memory->grow(key[k], nmax, maxslot[k], "fam/reference:key");
     stale[k] = 1;    // cached pointers may have moved
   }
   nmax_fix = nmax;
+  if (ninit > nmax_fix) ninit = nmax_fix;
+}
+
+/* ----------------------------------------------------------------------
+   lazy initialisation: rows [ninit, n) get all values UNSET and keys 0
+------------------------------------------------------------------------- */
+
+void FixFAMReference::init_rows(int n)
+{
+  if (n > nmax_fix) n = nmax_fix;
+  for (int i = ninit; i < n; i++) clear_row(i);
+  if (n > ninit) ninit = n;
+}
+
+void FixFAMReference::clear_row(int i)
+{
+  for (int k = 0; k < NKIND; k++) {
+    if (maxslot[k] <= 0) continue;
+    double *r = ref[k][i];
+    for (int v = 0; v < maxslot[k] * NVAL[k]; v++) r[v] = FAM_UNSET;
+    memset(key[k][i], 0, sizeof(bigint) * maxslot[k]);
+  }
+}
+
+/* ----------------------------------------------------------------------
+   key of an interaction: 64-bit hash of its tags in order (never 0)
+------------------------------------------------------------------------- */
+
+bigint FixFAMReference::tag_key(const tagint *tags, int na)
+{
+  uint64_t h = 0x9E3779B97F4A7C15ULL ^ (uint64_t) na;
+  for (int a = 0; a < na; a++) {
+    uint64_t z = h + (uint64_t) (int64_t) tags[a] + 0x9E3779B97F4A7C15ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    h = z ^ (z >> 31);
+  }
+  if (h == 0) h = 1;
+  return (bigint) h;
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixFAMReference::copy_arrays(int i, int j, int /*delflag*/)
 {
+  if (i >= ninit || j >= ninit) init_rows((i > j ? i : j) + 1);
   for (int k = 0; k < NKIND; k++) {
     if (maxslot[k] <= 0) continue;
     memcpy(ref[k][j], ref[k][i], sizeof(double) * maxslot[k] * NVAL[k]);
-    memcpy(key[k][j], key[k][i], sizeof(tagint) * maxslot[k] * NATOM[k]);
+    memcpy(key[k][j], key[k][i], sizeof(bigint) * maxslot[k]);
     stale[k] = 1;
   }
 }
@@ -311,11 +350,10 @@ void FixFAMReference::copy_arrays(int i, int j, int /*delflag*/)
 
 void FixFAMReference::set_arrays(int i)
 {
-  for (int k = 0; k < NKIND; k++) {
-    if (maxslot[k] <= 0) continue;
-    for (int v = 0; v < maxslot[k] * NVAL[k]; v++) ref[k][i][v] = FAM_UNSET;
-    for (int a = 0; a < maxslot[k] * NATOM[k]; a++) key[k][i][a] = 0;
-  }
+  if (i >= ninit)
+    init_rows(i + 1);
+  else
+    clear_row(i);
 }
 
 /* ----------------------------------------------------------------------
@@ -325,6 +363,7 @@ void FixFAMReference::set_arrays(int i)
 
 int FixFAMReference::pack_exchange(int i, double *buf)
 {
+  if (i >= ninit) init_rows(i + 1);
   int n = 0;
   for (int k = 0; k < NKIND; k++) {
     int *num, **type;
@@ -338,7 +377,13 @@ int FixFAMReference::pack_exchange(int i, double *buf)
     buf[n++] = ns;
     for (int m = 0; m < ns; m++) {
       for (int v = 0; v < NVAL[k]; v++) buf[n++] = ref[k][i][m * NVAL[k] + v];
-      for (int a = 0; a < NATOM[k]; a++) buf[n++] = ubuf(key[k][i][m * NATOM[k] + a]).d;
+      // the key as tags: the slot's current tags if the key matches them, all 0 if
+      // unstamped, else tags that cannot match (stale slot: recaptured after unpacking)
+      tagint tags[4];
+      const bigint kk = key[k][i][m];
+      for (int a = 0; a < NATOM[k]; a++) tags[a] = kk ? at[a][i][m] : 0;
+      if (kk && kk != tag_key(tags, NATOM[k])) tags[0] = -1;
+      for (int a = 0; a < NATOM[k]; a++) buf[n++] = ubuf(tags[a]).d;
     }
   }
   return n;
@@ -356,8 +401,13 @@ int FixFAMReference::unpack_exchange(int nlocal, double *buf)
       const bool keep = m < maxslot[k];
       for (int v = 0; v < NVAL[k]; v++, n++)
         if (keep) ref[k][nlocal][m * NVAL[k] + v] = buf[n];
-      for (int a = 0; a < NATOM[k]; a++, n++)
-        if (keep) key[k][nlocal][m * NATOM[k] + a] = (tagint) ubuf(buf[n]).i;
+      tagint tags[4];
+      bool zero = true;
+      for (int a = 0; a < NATOM[k]; a++, n++) {
+        tags[a] = (tagint) ubuf(buf[n]).i;
+        if (tags[a] != 0) zero = false;
+      }
+      if (keep) key[k][nlocal][m] = zero ? 0 : tag_key(tags, NATOM[k]);
     }
     if (maxslot[k] > 0) stale[k] = 1;
   }
@@ -489,14 +539,15 @@ void FixFAMReference::check_width()
   for (int k = 0; k < NKIND; k++) {
     if (want[k] <= maxslot[k]) continue;
     const int nv = NVAL[k], na = NATOM[k];
+    (void) na;
     double **nref = nullptr;
-    tagint **nkey = nullptr;
+    bigint **nkey = nullptr;
     memory->create(nref, nmax_fix > 0 ? nmax_fix : 1, want[k] * nv, "fam/reference:ref");
-    memory->create(nkey, nmax_fix > 0 ? nmax_fix : 1, want[k] * na, "fam/reference:key");
-    for (int i = 0; i < nmax_fix; i++) {
+    memory->create(nkey, nmax_fix > 0 ? nmax_fix : 1, want[k], "fam/reference:key");
+    for (int i = 0; i < ninit; i++) {    // rows >= ninit are initialised on first access
       for (int v = 0; v < want[k] * nv; v++)
         nref[i][v] = v < maxslot[k] * nv ? ref[k][i][v] : FAM_UNSET;
-      for (int a = 0; a < want[k] * na; a++) nkey[i][a] = a < maxslot[k] * na ? key[k][i][a] : 0;
+      for (int m = 0; m < want[k]; m++) nkey[i][m] = m < maxslot[k] ? key[k][i][m] : 0;
     }
     memory->destroy(ref[k]);
     memory->destroy(key[k]);
@@ -548,19 +599,16 @@ void FixFAMReference::build_list(int kind)
                  "Fix FAM/REFERENCE: {} entry {} (atom IDs {} {} {}) has no storage slot on its "
                  "owning atom (unsupported topology layout)",
                  KINDNAME[kind], n, tags[0], tags[1], tags[2]);
-    tagint *kk = &key[kind][owner][m * na];
+    if (owner >= ninit) init_rows(owner + 1);
+    bigint &kk = key[kind][owner][m];
     double *r = &ref[kind][owner][m * nv];
-    bool zero = true, match = true;
-    for (int a = 0; a < na; a++) {
-      if (kk[a] != 0) zero = false;
-      if (kk[a] != tags[a]) match = false;
-    }
-    if (!match) {
-      if (!zero) {
+    const bigint want = tag_key(tags, na);
+    if (kk != want) {
+      if (kk != 0) {
         nlost++;
         for (int v = 0; v < nv; v++) r[v] = FAM_UNSET;
       }
-      for (int a = 0; a < na; a++) kk[a] = tags[a];
+      kk = want;
     }
     listref[kind][n] = r;
   }

@@ -13,8 +13,9 @@
                 order of fam_geometry.h (term t has out-of-plane atom 4-t:
                 t=0 -> 4th atom, t=1 -> 3rd atom, t=2 -> 2nd atom)
 
-   and, with each slot, the atom tags of the interaction it was set for
-   (the key).  A value equal to FAM_UNSET (-2, no cosine and no distance
+   and, with each slot, a key of the atom tags of the interaction it was
+   set for (a 64-bit hash of the tags in order, 0 = never stamped; the
+   exchange/restart buffers carry the tags themselves).  A value equal to FAM_UNSET (-2, no cosine and no distance
    can take it) means "not yet captured": 0 is a legal value.
 
    Values live with the atoms that store the interaction in LAMMPS
@@ -113,7 +114,7 @@ class FixFAMReference : public Fix {
  private:
   int maxslot[NKIND];        // slots per atom (angle_per_atom, ...)
   double **ref[NKIND];       // ref[kind][i][m*NVAL+v]
-  tagint **key[NKIND];       // key[kind][i][m*NATOM+a]
+  bigint **key[NKIND];       // key[kind][i][m]: tag_key() of the interaction's tags, 0 = unstamped
   double ***listref;         // listref[kind][n] -> &ref[kind][owner][slot*NVAL]
   int maxlist[NKIND];
   bigint list_ncalls[NKIND]; // neighbor->ncalls at the last cache build
@@ -124,8 +125,12 @@ class FixFAMReference : public Fix {
   int stale[NKIND];          // 1: rebuild at the next ensure_list()
   int used[NKIND];           // 1: a style reads this kind (cache kept up to date)
   int nmax_fix;              // rows allocated in ref[]/key[]
+  int ninit;                 // rows [0, ninit) initialised; the rest on first access (init_rows)
 
   void build_list(int kind);
+  void init_rows(int n);     // initialise rows [ninit, n) (all values UNSET, keys 0)
+  void clear_row(int i);
+  static bigint tag_key(const tagint *tags, int na);
   void check_width();
   void topo_arrays(int kind, int *&num, int **&type, tagint ***atoms);
   int find_slot(int kind, int i, const tagint *tags);

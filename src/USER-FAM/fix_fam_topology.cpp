@@ -408,18 +408,10 @@ void FixFAMTopology::post_integrate()
 
   // gather all events on all ranks; sort and deduplicate
 
-  int nmine = static_cast<int>(mine.size());
-  std::vector<int> counts(nprocs), displs(nprocs);
-  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int ntotal = 0;
-  for (int p = 0; p < nprocs; p++) {
-    displs[p] = ntotal;
-    ntotal += counts[p];
-  }
+  std::vector<tagint> all;
+  allgather_tags(mine, all);
+  const int ntotal = static_cast<int>(all.size());
   if (ntotal == 0) return;
-  std::vector<tagint> all(ntotal);
-  MPI_Allgatherv(mine.data(), nmine, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(),
-                 MPI_LMP_TAGINT, world);
   std::vector<std::array<tagint, 4>> events;    // kind, tag1 < tag2, bond type
   for (int n = 0; n < ntotal; n += 4)
     events.push_back({all[n], all[n + 1], all[n + 2], all[n + 3]});
@@ -611,17 +603,9 @@ void FixFAMTopology::build_partners()
       mine.push_back(tag[i]);
       mine.push_back(atom->bond_atom[i][m]);
     }
-  int nmine = static_cast<int>(mine.size());
-  std::vector<int> counts(nprocs), displs(nprocs);
-  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
-  int ntotal = 0;
-  for (int p = 0; p < nprocs; p++) {
-    displs[p] = ntotal;
-    ntotal += counts[p];
-  }
-  std::vector<tagint> all(MAX(ntotal, 1));
-  MPI_Allgatherv(mine.data(), nmine, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(),
-                 MPI_LMP_TAGINT, world);
+  std::vector<tagint> all;
+  allgather_tags(mine, all);
+  const int ntotal = static_cast<int>(all.size());
   for (int i = 0; i < nlocal; i++) npartner[i] = 0;
   for (int n = 0; n < ntotal; n += 2) {
     int i = local_index(all[n]);
@@ -630,6 +614,27 @@ void FixFAMTopology::build_partners()
     if (i >= 0) add_partner(i, all[n]);
   }
   for (int i = 0; i < nlocal; i++) std::sort(partner[i], partner[i] + npartner[i]);
+}
+
+/* ----------------------------------------------------------------------
+   every rank's tags concatenated in rank order into all, on every rank
+   (collective; all is empty when no rank has any)
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::allgather_tags(const std::vector<tagint> &mine, std::vector<tagint> &all)
+{
+  int nmine = static_cast<int>(mine.size());
+  std::vector<int> counts(nprocs), displs(nprocs);
+  MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+  int ntotal = 0;
+  for (int p = 0; p < nprocs; p++) {
+    displs[p] = ntotal;
+    ntotal += counts[p];
+  }
+  all.assign(ntotal, 0);
+  if (ntotal == 0) return;
+  MPI_Allgatherv(mine.data(), nmine, MPI_LMP_TAGINT, all.data(), counts.data(), displs.data(),
+                 MPI_LMP_TAGINT, world);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -99,6 +99,7 @@ class FixFAMTopology : public Fix {
   void allocate_peratom();
   void destroy_peratom();
   void build_partners();
+  void allgather_tags(const std::vector<tagint> &, std::vector<tagint> &);
   int local_index(tagint) const;
   int atom_index(tagint, const char *) const;
   bool is_wall_tag(tagint) const;

@@ -48,7 +48,6 @@ ImproperFAM::~ImproperFAM()
 
 void ImproperFAM::compute(int eflag, int vflag)
 {
-  static constexpr int TP[3] = {1, 1, 2}, TQ[3] = {2, 3, 3}, TO[3] = {3, 2, 1};
   int ia[4], n, type;
   double del[4][3], dsq[4], ff[4][3];
   double A[3], P[3], gA[3], gw[3], Gu[3], Gv[3], t1[3];
@@ -93,19 +92,18 @@ void ImproperFAM::compute(int eflag, int vflag)
     bool any = false;
 
     for (int t = 0; t < 3; t++) {
-      const int p = TP[t], q = TQ[t], o = TO[t];
+      int p, q, o;
+      improper_term_atoms(t, p, q, o);
       const double *u = del[p], *v = del[q], *w = del[o];
       const double usq = dsq[p], vsq = dsq[q], wsq = dsq[o];
 
       cross3(u, v, A);
       const double Asq = lensq3(A);
       // fast path: in-plane tee angle inside [10, 170] deg -> S = 1, dS = 0
-      const bool full = Asq >= SW_XHI * usq * vsq;
+      const bool full = tee_full(Asq, usq, vsq);
       double S = 1.0, dS = 0.0, xs = 0.0, iuv = 0.0;
       if (!full) {
-        iuv = 1.0 / (usq * vsq);
-        xs = Asq * iuv;
-        S = switch_S(xs, dS);
+        S = tee_switch(Asq, usq, vsq, iuv, xs, dS);
         if (S <= 0.0) continue;    // (near-)collinear in-plane tee: term switched off
       }
       if (!(Asq * wsq > 0.0)) continue;    // only reachable by under/overflow: switched off

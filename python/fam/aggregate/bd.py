@@ -43,6 +43,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from fam.geometry import radius_of_gyration
+from fam.params import particle_mass
 from fam.rotation import as_generator
 
 K_B = 1.380649e-23  # J/K
@@ -86,7 +87,7 @@ class BrownianParticle:
                mu: float = AIR_MU, mfp: float = AIR_MFP) -> "BrownianParticle":
         d = d_p_nm * 1e-9
         tau = rho * d * d * cunningham(d, mfp) / (18.0 * mu)  # s
-        mass = rho * math.pi * d ** 3 / 6.0
+        mass = particle_mass(d, rho)
         v_th = math.sqrt(K_B * temperature / mass)  # m/s = nm/ns
         return cls(tau=tau * 1e9, v_th=v_th)
 

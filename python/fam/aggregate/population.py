@@ -7,12 +7,10 @@ from pathlib import Path
 
 from fam.datafile import write_data
 from fam.geometry import coordination_number, radius_of_gyration, touching_pairs
+from fam.params import CASES_FILE, NANO  # noqa: F401  (CASES_FILE: where the Table 1 cases live)
 
 from .datafile_build import aggregate_datafile
 from .generate import generate_aggregate
-
-#: where the Table 1 cases live (written by the parameters layer)
-CASES_FILE = Path(__file__).resolve().parents[3] / "inputs" / "fam_cases.json"
 
 
 def case_dp_df(case: int, cases_file: Path | str = CASES_FILE) -> tuple[float, float]:
@@ -45,7 +43,7 @@ def case_dp_df(case: int, cases_file: Path | str = CASES_FILE) -> tuple[float, f
     if d_p is None or d_f is None:
         raise ValueError(f"population: case {case} in {path} lacks d_p or D_f")
     if d_p < 1e-3:  # metres
-        d_p *= 1e9
+        d_p *= NANO["length"]
     return d_p, float(d_f)
 
 

@@ -38,9 +38,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components
+from scipy.sparse.csgraph import breadth_first_order
 
+from fam import geometry
 from fam.datafile import WALL_MOL, WALL_TYPE
+from fam.geometry import component_labels
 
 REGIMES = ("unchanged", "restructured", "fragmented")
 
@@ -115,32 +117,9 @@ def split_bonds(bonds, ids: np.ndarray, is_wall: np.ndarray):
     return agg, wall
 
 
-def fragment_labels(n: int, pairs: np.ndarray) -> np.ndarray:
-    """Connected-component label of each of ``n`` nodes given bond index pairs.
-
-    Parameters
-    ----------
-    n : int
-        Number of aggregate particles (nodes 0..n-1).
-    pairs : (M, 2) int array
-        Bonds as row indices.
-
-    Returns
-    -------
-    (n,) int array
-        Labels 0..n_fragments-1, numbered by decreasing fragment size, ties broken by the
-        smallest member index (deterministic).
-    """
-    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    ncomp, lab = connected_components(g, directed=False)
-    sizes = np.bincount(lab, minlength=ncomp)
-    first = np.full(ncomp, n)
-    np.minimum.at(first, lab, np.arange(n))
-    order = np.lexsort((first, -sizes))         # size descending, then first member
-    relabel = np.empty(ncomp, dtype=np.int64)
-    relabel[order] = np.arange(ncomp)
-    return relabel[lab]
+#: connected-component label of each aggregate particle, labels by decreasing fragment size
+#: (ties: smallest member index); the graph helper of :mod:`fam.geometry`
+fragment_labels = component_labels
 
 
 def unwrap(x: np.ndarray, pairs: np.ndarray, box_lengths=None, periodic=(True, True, True)
@@ -205,10 +184,9 @@ def radius_of_gyration(x: np.ndarray, sphere_radius: float | None = None) -> flo
     x = np.asarray(x, dtype=float).reshape(-1, 3)
     if len(x) == 0:
         raise ValueError("radius of gyration of an empty set")
-    rg2 = float(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1)))
-    if sphere_radius is not None:
-        rg2 += 0.6 * sphere_radius ** 2
-    return float(np.sqrt(rg2))
+    if sphere_radius is None:
+        return geometry.radius_of_gyration(x)
+    return geometry.radius_of_gyration(x, sphere_radius, "fracval")
 
 
 def coordination(n_particles: int, n_bonds: int) -> float:

@@ -166,6 +166,17 @@ def _worker(comm, runner: ImpactRunner, campaign: str) -> None:
             msg = ("failure", (task.key, f"{exc}\n{traceback.format_exc()}"))
 
 
+def _serve(comm, workdir, keep, rank: int, fresh, campaign: str) -> None:
+    """Run tasks as a worker of ``comm`` in a rank-local LAMMPS (COMM_SELF) until told to stop."""
+    from mpi4py import MPI
+
+    runner = ImpactRunner(workdir, comm=MPI.COMM_SELF, keep=keep, rank=rank, fresh_instance=fresh)
+    try:
+        _worker(comm, runner, campaign)
+    finally:
+        runner.close()
+
+
 def _master(comm, pending: deque, store: ResultStore, nworkers: int, bar, campaign: str,
             counters: dict) -> None:
     from mpi4py import MPI
@@ -202,12 +213,7 @@ def _run_mpi(cfg, db, workdir, verbose, keep, limit, fresh) -> dict:
     t0 = time.perf_counter()
     if rank != 0:
         comm.barrier()                          # rank 0 has prepared aggregates and tasks
-        runner = ImpactRunner(workdir, comm=MPI.COMM_SELF, keep=keep, rank=rank,
-                              fresh_instance=fresh)
-        try:
-            _worker(comm, runner, cfg.name)
-        finally:
-            runner.close()
+        _serve(comm, workdir, keep, rank, fresh, cfg.name)
         comm.barrier()
         comm.Free()
         return {"rank": rank}
@@ -229,12 +235,7 @@ def _run_mpi(cfg, db, workdir, verbose, keep, limit, fresh) -> dict:
         th = threading.Thread(target=_master, name="fam-campaign-master", daemon=True,
                               args=(comm, queue, store, nworkers, bar, cfg.name, counters))
         th.start()
-        runner = ImpactRunner(workdir, comm=MPI.COMM_SELF, keep=keep, rank=0,
-                              fresh_instance=fresh)
-        try:
-            _worker(comm, runner, cfg.name)
-        finally:
-            runner.close()
+        _serve(comm, workdir, keep, 0, fresh, cfg.name)
         th.join()
     else:
         _master(comm, queue, store, nworkers, bar, cfg.name, counters)
