@@ -63,15 +63,17 @@ def test_bundled_files_carry_the_capacities(path):
 @needs_plugin
 @pytest.mark.parametrize("kind", ["bond", "angle", "dihedral", "improper", "special"])
 def test_overflow_names_the_keyword(tmp_path, kind):
-    """No spare capacity for ``kind``: a fast impact (bonds form with the wall and inside
-    the compacting aggregate) must stop with fix fam/topology's message naming the keyword."""
+    """No spare capacity for ``kind`` (only the file's own largest count, newton_bond on:
+    bonds 4, angles 10, dihedrals 14, impropers 7, specials 19): a case-1 impact at 100 m/s
+    (measured: 5, 21, 35, 15, 30) must stop with fix fam/topology's message naming the
+    read_data keyword."""
     d = read_data(AGG)
     d.extra = dict(EXTRA_CAPACITY)
     d.extra[f"extra {kind} per atom"] = 0
     f = tmp_path / "tight.data"
     write_data(f, d)
-    proc = run_lmp(DECK, variables={"fam_root": ROOT, "agg": f, "U": 100, "case": 10,
-                                    "tmax": 3, "out": tmp_path / "out"},
+    proc = run_lmp(DECK, variables={"fam_root": ROOT, "agg": f, "U": 100, "case": 1,
+                                    "seed": 1, "tmax": 1.5, "out": tmp_path / "out"},
                    cwd=tmp_path, timeout=300, check=False)
     text = proc.stdout + proc.stderr
     assert proc.returncode != 0, text[-2000:]

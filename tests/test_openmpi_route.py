@@ -184,12 +184,13 @@ def test_mpi4py_and_lammps_module_on_two_ranks():
         n = lmp.extract_setting("world_size")
         r = lmp.extract_setting("world_rank")
         tot = MPI.COMM_WORLD.allreduce(1)
-        print("RANK", r, "OF", n, "ALLREDUCE", tot, flush=True)
+        rows = MPI.COMM_WORLD.gather((r, n, tot, MPI.COMM_WORLD.Get_rank()))
+        if MPI.COMM_WORLD.Get_rank() == 0:
+            print("ROWS", sorted(rows), flush=True)
         lmp.close()
     """) % str(ROOT / "python")
     out = route_mpirun(2, [ROUTE_PY, "-c", code]).stdout
-    assert sorted(re.findall(r"RANK (\d) OF (\d) ALLREDUCE (\d)", out)) == \
-        [("0", "2", "2"), ("1", "2", "2")], out
+    assert "ROWS [(0, 2, 2, 0), (1, 2, 2, 1)]" in out, out
 
 
 # --------------------------------------------------------------------------- forces: both routes

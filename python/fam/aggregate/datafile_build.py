@@ -8,18 +8,18 @@ orientation, type 1).
 
 ``extra ... per atom`` capacities (:data:`EXTRA_CAPACITY`)
 ----------------------------------------------------------
-LAMMPS adds these to the largest per-atom count found in the file.  With ``newton_bond on``
-(the default) a bond is stored on one atom, an angle/dihedral/improper on its 2nd atom, so the
-capacity an atom needs is set by its own coordination after an impact.  A compacted sphere
-can touch up to 12 aggregate neighbours (kissing number) plus 6 wall spheres (the two nearest
-shells of the hexagonal d_p/4 monolayer; ``z_pp_max``, ``z_ps_max`` of inputs/fam_cases.json):
-18 bonds; C(18, 2) = 153 tees at a vertex (160).  Torsions a-b-c-d (b < c) are stored on b:
-at most z (z-1)^2 if every neighbour has a larger tag, so 600 covers coordination z = 9
-everywhere.  Inversions ``c a b d`` are stored on a, the smallest neighbour of the centre:
-at most z C(z-1, 2), so 300 covers z = 9.
-The special list holds 1-2, 1-3 (and 1-4) neighbours: 60 covers z = 7 with 1-3 neighbours.
-These cover any realistic impact of FAM aggregates (z_mean <= ~6); raise them with
-``extra_capacity=`` if a deck reports "bond/angle/... atoms missing" or "per atom" overflow.
+LAMMPS adds these to the largest per-atom count found in the file and allocates that many
+slots for every atom it can hold (AtomVec grows in chunks of 16384 atoms), and the FAM
+reference store (fix FAM/REFERENCE) keeps values parallel to the angle/dihedral/improper slots:
+the capacities are the memory of an impact (docs/aggregates.md, "Data files").  They are the
+largest per-atom counts measured during impacts (:data:`MEASURED_MAX`: cases 1, 9, 10, 11, 12,
+0.1-200 m/s, three aggregates, stored with newton_bond on and off; with on a bond is stored on
+one atom, an angle/dihedral/improper on its 2nd atom, with off on every atom of it) times
+:data:`CAPACITY_MARGIN` = 2, rounded up; bonds keep the geometric bound 12 + 6 (kissing number
+plus the two nearest shells of the d_p/4 wall, ``z_pp_max`` + ``z_ps_max`` of
+inputs/fam_cases.json), so a bond overflow cannot happen.  An impact that exceeds a capacity
+stops with fix fam/topology's error naming the read_data keyword (``increase
+extra/dihedral/per/atom``, ...); raise the value with ``extra_capacity=`` then.
 """
 
 from __future__ import annotations
@@ -36,11 +36,24 @@ RHO_S = 2600.0
 #: ratio d_s / d_p of wall sphere to primary particle diameter (SPEC.md section 4)
 WALL_DIAMETER_RATIO = 0.25
 
+#: largest per-atom counts measured during impacts (either newton_bond setting; 150 impacts,
+#: docs/aggregates.md "Data files"): bonds 8 (coordination 8 incl. wall), angles 37,
+#: dihedrals 131 and impropers 59 (newton_bond off; on: 28, 78, 30), special list 30
+MEASURED_MAX = {
+    "extra bond per atom": 8,
+    "extra angle per atom": 37,
+    "extra dihedral per atom": 131,
+    "extra improper per atom": 59,
+    "extra special per atom": 30,
+}
+#: capacity >= CAPACITY_MARGIN x MEASURED_MAX (tests/test_capacity.py)
+CAPACITY_MARGIN = 2.0
+
 EXTRA_CAPACITY = {
-    "extra bond per atom": 18,
-    "extra angle per atom": 160,
-    "extra dihedral per atom": 600,
-    "extra improper per atom": 300,
+    "extra bond per atom": 18,       # geometric bound z_pp_max + z_ps_max = 12 + 6
+    "extra angle per atom": 80,
+    "extra dihedral per atom": 270,
+    "extra improper per atom": 120,
     "extra special per atom": 60,
 }
 
