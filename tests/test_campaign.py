@@ -216,22 +216,32 @@ def test_driver_results_do_not_depend_on_history(tiny):
 def test_sigkill_at_random_moments_then_resume(tiny):
     db = tiny["base"] / "killed.sqlite"
     rng = random.Random(1234)
-    kills = 0
-    for _attempt in range(12):
-        proc = _campaign(tiny["config"], db, wait=False)
-        delay = rng.uniform(0.2, max(0.5, tiny["elapsed"] * 0.8))
-        try:
-            proc.wait(timeout=delay)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-            kills += 1
-            continue
-        assert proc.returncode == 0, proc.stderr.read()[-3000:]
-        break
-    else:
-        proc = _campaign(tiny["config"], db)
-        assert proc.returncode == 0, proc.stderr[-3000:]
+    scale = 0.8      # kill delays up to scale * (duration of the reference run)
+    while True:
+        kills = 0
+        for _attempt in range(12):
+            proc = _campaign(tiny["config"], db, wait=False)
+            delay = rng.uniform(0.2, max(0.5, tiny["elapsed"] * scale))
+            try:
+                proc.wait(timeout=delay)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+                kills += 1
+                continue
+            assert proc.returncode == 0, proc.stderr.read()[-3000:]
+            break
+        else:
+            proc = _campaign(tiny["config"], db)
+            assert proc.returncode == 0, proc.stderr[-3000:]
+        if kills >= 1:
+            break
+        # the campaign ran faster than the reference run and finished before any kill:
+        # start again from an empty store with earlier kills (the test needs real kills)
+        for f in db.parent.glob(db.name + "*"):
+            f.unlink()
+        scale /= 2
+        assert scale > 0.02, "could not kill the campaign before it finished"
     assert kills >= 1
     con = sqlite3.connect(db)
     assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
