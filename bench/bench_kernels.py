@@ -100,7 +100,7 @@ def timer_bench(data: Path, steps: int, repeat: int) -> dict:
     return {"best": best, "counts": counts, "natoms": natoms, "steps": steps}
 
 
-def callgrind_bench(data: Path, steps: int) -> dict:
+def _callgrind_ir(data: Path, steps: int) -> tuple[dict, subprocess.Popen, Path]:
     from fam.lmp import lmp_binary, subprocess_env
 
     work = Path(tempfile.mkdtemp(prefix="fam-cg-"))
@@ -114,21 +114,37 @@ def callgrind_bench(data: Path, steps: int) -> dict:
            str(lmp_binary()), "-in", "in.cg", "-screen", "none", "-log", "log.lammps",
            "-nocite"]
     # (lmp may segfault at exit under valgrind, after the runs: plugin unloading)
-    subprocess.run(cmd, cwd=work, env=subprocess_env(), check=False,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(cmd, cwd=work, env=subprocess_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return {}, proc, work
+
+
+def _parse_ir(work: Path) -> dict:
     if "Total wall time" not in (work / "log.lammps").read_text():
         raise RuntimeError(f"callgrind run failed, see {work}")
-    ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", str(out)],
+    ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100",
+                          str(work / "callgrind.out")],
                          capture_output=True, text=True, check=True).stdout
     ir = {}
     for line in ann.splitlines():
-        m = re.match(r"\s*([\d,]+)\s+\(.*?\)\s+\S*?:?(?:LAMMPS_NS::)?(\w+::compute)\(int, int\)",
-                     line)
-        if not m:
-            m = re.match(r"\s*([\d,]+)\s+.*?LAMMPS_NS::(\w+::compute)\(int, int\)", line)
+        m = re.match(r"\s*([\d,]+)\s+.*?LAMMPS_NS::(\w+::compute)\(int, int\)", line)
         if m:
             ir[m[2]] = ir.get(m[2], 0) + int(m[1].replace(",", ""))
-    return {"ir": ir, "calls": steps + 1, "file": str(out)}
+    return ir
+
+
+def callgrind_bench(data: Path, steps: int) -> dict:
+    """Inclusive instructions of every style's compute() for `steps` and `2 steps` steps per
+    style (two valgrind runs side by side); the difference / steps is the per-step cost with
+    every one-time cost (reference capture, lazy row initialisation, per-run list build)
+    cancelled."""
+    _, p1, w1 = _callgrind_ir(data, steps)
+    _, p2, w2 = _callgrind_ir(data, 2 * steps)
+    p1.wait()
+    p2.wait()
+    a, b = _parse_ir(w1), _parse_ir(w2)
+    ir = {k: b[k] - a.get(k, 0) for k in b}
+    return {"ir": ir, "calls": steps, "file": str(w2 / "callgrind.out")}
 
 
 def main() -> None:
@@ -161,9 +177,7 @@ def main() -> None:
             if cg is not None:
                 key = fn
                 irc = cg["ir"].get(key)
-                # FAM styles are also evaluated once in the set-up `run 0`
-                calls = cg["calls"] + (1 if fn.endswith("FAM::compute") else 0)
-                irc = irc / (calls * max(counts[kind], 1)) if irc else None
+                irc = irc / (cg["calls"] * max(counts[kind], 1)) if irc else None
             if fam_ns is None:
                 fam_ns, fam_ir = ns, irc
             rows.append([kind, label, counts[kind], f"{ns:.1f}",
@@ -180,9 +194,10 @@ def main() -> None:
     text = (f"## 1. Kernel cost per interaction (N = {t['natoms']} aggregate, d_p = 20 nm, "
             f"D_f = 2.2)\n\nMachine: {mach}.\n\nCommand: `{cmd}` (timer: {a.repeat} alternating "
             f"repetitions of {steps} steps, minimum kept, all-zero-styles baseline "
-            f"{base * 1e3:.2f} ms subtracted; callgrind: {a.cg_steps + 1} force evaluations "
-            f"per style, inclusive instructions of `compute()` incl. the FAM reference-list "
-            f"rebuild at each run's set-up).\n\n{table}\n")
+            f"{base * 1e3:.2f} ms subtracted; callgrind: inclusive instructions of `compute()` "
+            f"in a run of {2 * a.cg_steps} minus a run of {a.cg_steps} steps per style, / "
+            f"{a.cg_steps}: one-time costs (reference capture, lazy row initialisation, "
+            f"per-run reference-list build) cancel).\n\n{table}\n")
     if not a.quick or a.write:
         write_section(f"kernels-{a.n}", text)
 
