@@ -322,6 +322,9 @@ def _impact(tmp_path: Path, which: str, nprocs: int, variables: dict) -> tuple[s
         lmp = run([WHEEL_PY, "-c", "import sys; sys.path.insert(0, %r); from fam import lmp; "
                    "print(lmp.lmp_binary())" % str(ROOT / "python")], wheel_env()).stdout.strip()
         proc = run([lmp] + argv, wheel_env(), cwd=work)
+    elif which == "builtin":  # FAM compiled in: no plugin may be loaded as well
+        proc = run([ROUTE / "bin" / "lmp_fam"] + argv,
+                   route_env({"LAMMPS_PLUGIN_PATH": str(work)}), cwd=work)
     elif nprocs == 1:
         proc = run([ROUTE_LMP] + argv, route_env(), cwd=work)
     else:
@@ -362,3 +365,16 @@ def test_impact_two_ranks_same_final_bonds(tmp_path):
     assert s1["bonds_broken"] > 0, s1
     assert two == one, (len(one), len(two), sorted(one ^ two)[:20])
     assert (s2["bonds_broken"], s2["bonds_formed"]) == (s1["bonds_broken"], s1["bonds_formed"])
+
+
+@needs_impact
+@pytest.mark.skipif(not (ROUTE / "bin" / "lmp_fam").exists(),
+                    reason="lmp_fam (FAM compiled into LAMMPS) not built: FAM_BUILTIN=1 "
+                           "bash tools/openmpi_route.sh")
+def test_builtin_lmp_same_as_plugin(tmp_path):
+    """lmp_fam (FAM compiled into the 4Feb2025 tree) runs the short impact like the plugin."""
+    plug, sp = _impact(tmp_path, "route", 1, SHORT)
+    built, sb = _impact(tmp_path, "builtin", 1, SHORT)
+    assert sp["bonds_broken"] > 0, sp
+    assert _events(sb) == _events(sp), (sb, sp)
+    assert built == plug, sorted(built ^ plug)[:20]

@@ -265,10 +265,11 @@ fi
 
 # ---------------------------------------------------------------- 5. the FAM plugin
 PLUGBUILD="$CACHE/plugin-$(hash_str "$ROOT" | cut -c1-12)"
-plug_stamp="$PLUGBUILD/.fam-plugin.sha"
-plug_want="$(hash_of "$ROOT/CMakeLists.txt" "$ROOT"/src/USER-FAM/* "$lmp_stamp" - <<<"$(ls "$ROOT/src/USER-FAM")")"
+plug_stamp="$ENVDIR/lib/fam-plugins/.fam-plugin.sha"  # what the installed famplugin.so is from
+plug_want="$PLUGBUILD $(hash_of "$ROOT/CMakeLists.txt" "$ROOT"/src/USER-FAM/* "$lmp_stamp" - <<<"$(ls "$ROOT/src/USER-FAM")")"
 if ! stamp_ok "$plug_stamp" "$plug_want" || [ ! -f "$ENVDIR/lib/fam-plugins/famplugin.so" ]; then
   log "building the FAM plugin (FAM_LAMMPS=tree) from $ROOT/src/USER-FAM"
+  mkdir -p "$ENVDIR/lib/fam-plugins"
   rm -f "$plug_stamp"
   cmake -S "$ROOT" -B "$PLUGBUILD" -DFAM_LAMMPS=tree -DLAMMPS_SOURCE_DIR="$TREE/src" \
     -DLAMMPS_LIBRARY="$ENVDIR/lib/liblammps.so" -DCMAKE_BUILD_TYPE=Release \
@@ -276,7 +277,6 @@ if ! stamp_ok "$plug_stamp" "$plug_want" || [ ! -f "$ENVDIR/lib/fam-plugins/famp
     || { tail -40 "$PLUGBUILD.configure.log" >&2; die "plugin cmake configure failed"; }
   cmake --build "$PLUGBUILD" -j "$JOBS" >"$PLUGBUILD.build.log" 2>&1 \
     || { tail -60 "$PLUGBUILD.build.log" >&2; die "plugin build failed"; }
-  mkdir -p "$ENVDIR/lib/fam-plugins"
   cp -f "$PLUGBUILD/famplugin.so" "$ENVDIR/lib/fam-plugins/famplugin.so.tmp"
   mv -f "$ENVDIR/lib/fam-plugins/famplugin.so.tmp" "$ENVDIR/lib/fam-plugins/famplugin.so"
   echo "$plug_want" > "$plug_stamp"

@@ -27,7 +27,8 @@ class ImproperFAM : public Improper {
   void write_restart(FILE *) override;
   void read_restart(FILE *) override;
   void write_data(FILE *) override;
-  void *extract(const char *, int &) override;
+  // not "override": Dihedral/Improper::extract() is newer than LAMMPS 4Feb2025
+  void *extract(const char *, int &);
 
  protected:
   double *k_p;

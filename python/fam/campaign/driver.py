@@ -5,6 +5,7 @@ no per-impact start-up).  Per impact it
 
 1. clears the instance and deletes every variable (``clear`` keeps variables, and an
    ``index`` variable cannot be redefined, so a stale value would leak into the next impact);
+   this is the only reset: the previous impact's system stays in the instance until it;
 2. sets the deck variables with ``variable NAME index VALUE`` (U, case, agg, seed, angle,
    dump, out, fam_root, plus the campaign's deck overrides such as dt and tmax);
 3. runs ``file inputs/impact.in`` from the repository root;
@@ -138,7 +139,8 @@ class ImpactRunner:
                 final = state_from_lammps(lmp)
             else:
                 final = state_from_datafile(out / "final.data", "fam")
-            self._reset(lmp)
+            # no second reset here: the reset at the start of the next impact clears this one
+            # (one clear per impact instead of two; the instance keeps the last system until then)
         except Exception as exc:
             self.close()
             raise RuntimeError(f"impact {task.key} failed: {exc}") from exc
