@@ -13,6 +13,7 @@ valgrind --tool=callgrind on the `lmp` binary.
     python bench/bench_kernels.py --steps 2000     # the docs/benchmarks.md table (~15 min loaded)
     python bench/bench_kernels.py --n 100000 --no-callgrind
     python bench/bench_kernels.py --quick          # N = 2000, few steps, no docs
+    python bench/bench_kernels.py --kinds improper # only these kinds, no docs
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def setup_lines(data: Path) -> list[str]:
 
 def only(kind: str, style: str, coeff: str) -> list[str]:
     lines = []
-    for k in STYLES:
+    for k in ZERO:    # every kind, also those left out by --kinds
         if k == kind:
             lines += [f"{k}_style {style}", f"{k}_coeff {coeff}"]
         else:
@@ -156,8 +157,19 @@ def main() -> None:
     ap.add_argument("--no-callgrind", action="store_true")
     ap.add_argument("--quick", action="store_true", help="N = 2000, 50 steps, 2 repeats")
     ap.add_argument("--write", action="store_true", help="write docs/benchmarks.md even "
-                    "with --quick (default: written unless --quick)")
+                    "with --quick or --kinds (default: written unless --quick/--kinds)")
+    ap.add_argument("--kinds", default=None,
+                    help="comma list of kinds to measure (bond,angle,dihedral,improper; "
+                    "default all); a partial table is not written unless --write")
     a = ap.parse_args()
+    if a.kinds:
+        keep = [k.strip() for k in a.kinds.split(",") if k.strip()]
+        bad = [k for k in keep if k not in STYLES]
+        if bad:
+            ap.error(f"unknown kind(s) {bad}; choose from {list(STYLES)}")
+        for k in list(STYLES):
+            if k not in keep:
+                del STYLES[k]
     if a.quick:
         a.n, a.steps, a.repeat, a.cg_steps = 2000, 50, 2, 5
     data = aggregate(a.n)
@@ -198,7 +210,7 @@ def main() -> None:
             f"in a run of {2 * a.cg_steps} minus a run of {a.cg_steps} steps per style, / "
             f"{a.cg_steps}: one-time costs (reference capture, lazy row initialisation, "
             f"per-run reference-list build) cancel).\n\n{table}\n")
-    if not a.quick or a.write:
+    if (not a.quick and not a.kinds) or a.write:
         write_section(f"kernels-{a.n}", text)
 
 

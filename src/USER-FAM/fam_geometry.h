@@ -19,13 +19,17 @@
                         t=2: o = a, plane (b, c, d)
                       with u = x_p - x_c, v = x_q - x_c, w = x_o - x_c,
                       A = u x v, sin(xi) = A.w/(|A||w|) and
-                      cos(xi) = sqrt(1 - sin^2 xi) = |A x w|/(|A||w|) >= 0.
+                      cos(xi) = sqrt(1 - sin^2 xi) = |A x w|/(|A||w|) >= 0
+                      (computed from the shared triple product, see
+                      inversion_cos2).
    Switch: S(x) of x = sin^2 of a tee angle, 0 for x <= sin^2(5 deg),
    1 for x >= sin^2(10 deg), quintic smoothstep 6u^5 - 15u^4 + 10u^3 with
    u = (x - x_lo)/(x_hi - x_lo) in between.  Torsion energy carries
    S(sin^2 theta_ijk) S(sin^2 theta_jkl), inversion term t S(sin^2 theta_pcq).
    sin^2 of a tee angle is computed as |u x v|^2/(|u|^2|v|^2) (accurate near
-   0 and 180 degrees).
+   0 and 180 degrees); the improper computes |u x v|^2 as u^2 v^2 - (u.v)^2
+   from its shared dot products (absolute error ~1e-16 in sin^2, ample for
+   the switch, which is 0 below sin^2 5 deg).
 ------------------------------------------------------------------------- */
 
 #ifndef LMP_FAM_GEOMETRY_H
@@ -151,31 +155,25 @@ namespace FAMGeom {
     return true;
   }
 
-  // one inversion term: centre xc, in-plane xp, xq, out-of-plane xo.
-  // Returns true when the term is defined (switch S(sin^2 th_pcq) > 0); cosxi set.
-  inline bool inversion_term_reference(const double *xc, const double *xp, const double *xq,
-                                       const double *xo, double &cosxi, double &sw)
+  // cos^2 xi of one inversion term from the triple product T (T2 = T^2, T = A.w up to sign,
+  // the same T = r_a.(r_b x r_d) for the three terms of an improper), Asq = |A|^2 and
+  // wsq = |w|^2: 1 - T^2/(|A|^2 |w|^2).  That form loses relative accuracy as cos xi -> 0,
+  // so below cos^2 xi = INV_COS2_DIRECT it is recomputed as |A x w|^2/(|A|^2 |w|^2).
+  // iAw = 1/(|A|^2 |w|^2).  One code for improper_style fam
+  // and the reference values, so both agree bit for bit.
+  static constexpr double INV_COS2_DIRECT = 1.0e-2;
+
+  inline double inversion_cos2(double T2, double Asq, double wsq, const double *A, const double *w,
+                               double &iAw)
   {
-    double u[3], v[3], w[3], A[3], P[3];
-    sub3(xp, xc, u);
-    sub3(xq, xc, v);
-    sub3(xo, xc, w);
-    const double usq = lensq3(u), vsq = lensq3(v), wsq = lensq3(w);
-    sw = 0.0;
-    if (usq == 0.0 || vsq == 0.0 || wsq == 0.0) return false;
-    cross3(u, v, A);
-    const double Asq = lensq3(A);
-    // same floating-point expressions as ImproperFAM::compute()
-    if (tee_full(Asq, usq, vsq)) {
-      sw = 1.0;
-    } else {
-      double inv, x, dS;
-      sw = tee_switch(Asq, usq, vsq, inv, x, dS);
+    iAw = 1.0 / (Asq * wsq);
+    double c2 = 1.0 - T2 * iAw;
+    if (c2 < INV_COS2_DIRECT) {
+      double P[3];
+      cross3(A, w, P);
+      c2 = lensq3(P) * iAw;
     }
-    if (sw <= 0.0 || !(Asq * wsq > 0.0)) return false;
-    cross3(A, w, P);
-    cosxi = std::sqrt(lensq3(P) * (1.0 / (Asq * wsq)));
-    return true;
+    return c2;
   }
 
   // the in-plane/out-of-plane atoms of improper term t, as positions in (c a b d) = 0..3
@@ -190,17 +188,46 @@ namespace FAMGeom {
 
   // improper c a b d: cos(xi0) of the three terms (docs order); defined[t] = switch > 0.
   // Undefined terms leave cosxi[t] untouched.  Returns the number of defined terms.
+  // Same floating-point expressions as ImproperFAM::compute(): r_j = x_j - x_c (j = a, b, d
+  // = 1, 2, 3), plane normals A0 = r1 x r2, A1 = r1 x r3, A2 = r2 x r3, T = r1.A2,
+  // |A_t|^2 = r_p^2 r_q^2 - (r_p.r_q)^2.
   inline int improper_reference(const double *xc, const double *xa, const double *xb,
                                 const double *xd, double *cosxi, bool *defined)
   {
-    const double *xx[4] = {xc, xa, xb, xd};
+    double r[4][3], dsq[4], A[3][3], dd[3];
+    sub3(xa, xc, r[1]);
+    sub3(xb, xc, r[2]);
+    sub3(xd, xc, r[3]);
+    dsq[1] = lensq3(r[1]);
+    dsq[2] = lensq3(r[2]);
+    dsq[3] = lensq3(r[3]);
+    defined[0] = defined[1] = defined[2] = false;
+    if (dsq[1] == 0.0 || dsq[2] == 0.0 || dsq[3] == 0.0) return 0;
+    cross3(r[1], r[2], A[0]);
+    cross3(r[1], r[3], A[1]);
+    cross3(r[2], r[3], A[2]);
+    const double T = dot3(r[1], A[2]);
+    const double T2 = T * T;
+    dd[0] = dot3(r[1], r[2]);
+    dd[1] = dot3(r[1], r[3]);
+    dd[2] = dot3(r[2], r[3]);
     int n = 0;
     for (int t = 0; t < 3; t++) {
       int p, q, o;
-      double sw;
       improper_term_atoms(t, p, q, o);
-      defined[t] = inversion_term_reference(xc, xx[p], xx[q], xx[o], cosxi[t], sw);
-      if (defined[t]) n++;
+      const double Asq = dsq[p] * dsq[q] - dd[t] * dd[t];
+      double sw;
+      if (tee_full(Asq, dsq[p], dsq[q])) {
+        sw = 1.0;
+      } else {
+        double inv, x, dS;
+        sw = tee_switch(Asq, dsq[p], dsq[q], inv, x, dS);
+      }
+      if (sw <= 0.0 || !(Asq * dsq[o] > 0.0)) continue;
+      double iAw;
+      cosxi[t] = std::sqrt(inversion_cos2(T2, Asq, dsq[o], A[t], r[o], iAw));
+      defined[t] = true;
+      n++;
     }
     return n;
   }

@@ -21,7 +21,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixFAMDamping::FixFAMDamping(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), iswall(nullptr), nmax(0), fdamp(nullptr), dissipated(0.0), insetup(0)
+    Fix(lmp, narg, arg), iswall(nullptr), nmax(0), fdamp(nullptr), dissipated(0.0), revpower(0.0), insetup(0)
 {
   if (narg < 6) utils::missing_cmd_args(FLERR, "fix fam/damping", error);
   f_pp = utils::numeric(FLERR, arg[3], false, lmp);
@@ -102,21 +102,48 @@ void FixFAMDamping::setup(int vflag)
 
 void FixFAMDamping::post_force(int)
 {
+  // Contributions to owned atoms go straight into f (fix group, not walls) with their power
+  // F.v; contributions to ghost atoms (newton_bond on only) are accumulated in fdamp and
+  // reverse-communicated, and unpack_reverse_comm() adds them to the owners' f the same way.
+  // Only the ghost part of fdamp is touched, so no per-step scan of all atoms: on one rank
+  // without periodic images (no ghosts) or with newton_bond off there is no accumulator at all.
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
   const int newton_bond = force->newton_bond;
-  if (atom->nmax > nmax) {
-    nmax = atom->nmax;
-    memory->destroy(fdamp);
-    memory->create(fdamp, nmax, 3, "fam/damping:fdamp");
+  const bool ghosts = newton_bond && nall > nlocal;
+  if (ghosts) {
+    if (atom->nmax > nmax) {
+      nmax = atom->nmax;
+      memory->destroy(fdamp);
+      memory->create(fdamp, nmax, 3, "fam/damping:fdamp");
+    }
+    for (int i = nlocal; i < nall; i++) fdamp[i][0] = fdamp[i][1] = fdamp[i][2] = 0.0;
   }
-  const int nzero = newton_bond ? nall : nlocal;
-  for (int i = 0; i < nzero; i++) fdamp[i][0] = fdamp[i][1] = fdamp[i][2] = 0.0;
 
   double **v = atom->v;
   double **f = atom->f;
-  int *type = atom->type;
-  int *mask = atom->mask;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int gbit = groupbit;
+  const int *wall = iswall;
+  double **fd_ghost = fdamp;
+  double power = 0.0;
+
+  // add fd to atom i: owned -> f (group, non-wall atoms only), ghost -> fdamp (newton_bond on)
+  auto add = [&](int i, double fx, double fy, double fz) {
+    if (i < nlocal) {
+      if ((mask[i] & gbit) && !wall[type[i]]) {    // walls are frozen
+        f[i][0] += fx;
+        f[i][1] += fy;
+        f[i][2] += fz;
+        power += fx * v[i][0] + fy * v[i][1] + fz * v[i][2];
+      }
+    } else if (newton_bond) {
+      fd_ghost[i][0] += fx;
+      fd_ghost[i][1] += fy;
+      fd_ghost[i][2] += fz;
+    }
+  };
 
   // bonds: pairwise f_pp between aggregate atoms, f_ps on the aggregate atom of a wall bond
 
@@ -125,19 +152,16 @@ void FixFAMDamping::post_force(int)
   for (int n = 0; n < nbondlist; n++) {
     const int i1 = bondlist[n][0], i2 = bondlist[n][1];
     if (bondlist[n][2] <= 0) continue;
-    const int w1 = iswall[type[i1]], w2 = iswall[type[i2]];
-    const bool own1 = newton_bond || i1 < nlocal, own2 = newton_bond || i2 < nlocal;
+    const int w1 = wall[type[i1]], w2 = wall[type[i2]];
     if (!w1 && !w2) {
-      for (int d = 0; d < 3; d++) {
-        const double fd = -f_pp * (v[i1][d] - v[i2][d]);
-        if (own1) fdamp[i1][d] += fd;
-        if (own2) fdamp[i2][d] -= fd;
-      }
+      const double fx = -f_pp * (v[i1][0] - v[i2][0]);
+      const double fy = -f_pp * (v[i1][1] - v[i2][1]);
+      const double fz = -f_pp * (v[i1][2] - v[i2][2]);
+      add(i1, fx, fy, fz);
+      add(i2, -fx, -fy, -fz);
     } else if (w1 != w2) {
       const int a = w1 ? i2 : i1;
-      const bool own = w1 ? own2 : own1;
-      if (own)
-        for (int d = 0; d < 3; d++) fdamp[a][d] -= f_ps * v[a][d];
+      add(a, -f_ps * v[a][0], -f_ps * v[a][1], -f_ps * v[a][2]);
     }
   }
 
@@ -149,27 +173,19 @@ void FixFAMDamping::post_force(int)
     for (int n = 0; n < nanglelist; n++) {
       const int i1 = anglelist[n][0], i3 = anglelist[n][2];
       if (anglelist[n][3] <= 0) continue;
-      const bool own1 = newton_bond || i1 < nlocal, own3 = newton_bond || i3 < nlocal;
-      for (int d = 0; d < 3; d++) {
-        const double fd = -f_ub * (v[i1][d] - v[i3][d]);
-        if (own1) fdamp[i1][d] += fd;
-        if (own3) fdamp[i3][d] -= fd;
-      }
+      const double fx = -f_ub * (v[i1][0] - v[i3][0]);
+      const double fy = -f_ub * (v[i1][1] - v[i3][1]);
+      const double fz = -f_ub * (v[i1][2] - v[i3][2]);
+      add(i1, fx, fy, fz);
+      add(i3, -fx, -fy, -fz);
     }
   }
 
-  if (newton_bond) comm->reverse_comm(this);
+  revpower = 0.0;
+  if (ghosts) comm->reverse_comm(this);    // adds the owners' share to f and revpower
 
-  double power = 0.0;
-  for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit) || iswall[type[i]]) continue;    // walls are frozen
-    f[i][0] += fdamp[i][0];
-    f[i][1] += fdamp[i][1];
-    f[i][2] += fdamp[i][2];
-    power += fdamp[i][0] * v[i][0] + fdamp[i][1] * v[i][1] + fdamp[i][2] * v[i][2];
-  }
   // energy removed by damping (v is the half-step velocity here)
-  if (update->whichflag == 1 && !insetup) dissipated -= power * update->dt;
+  if (update->whichflag == 1 && !insetup) dissipated -= (power + revpower) * update->dt;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -196,12 +212,27 @@ int FixFAMDamping::pack_reverse_comm(int n, int first, double *buf)
 
 void FixFAMDamping::unpack_reverse_comm(int n, int *list, double *buf)
 {
+  // owned atoms: straight into f (as in post_force); ghosts (several swaps): forwarded later
+  const int nlocal = atom->nlocal;
+  double **f = atom->f;
+  double **v = atom->v;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
   int m = 0;
-  for (int ii = 0; ii < n; ii++) {
+  for (int ii = 0; ii < n; ii++, m += 3) {
     const int j = list[ii];
-    fdamp[j][0] += buf[m++];
-    fdamp[j][1] += buf[m++];
-    fdamp[j][2] += buf[m++];
+    if (j < nlocal) {
+      if ((mask[j] & groupbit) && !iswall[type[j]]) {
+        f[j][0] += buf[m];
+        f[j][1] += buf[m + 1];
+        f[j][2] += buf[m + 2];
+        revpower += buf[m] * v[j][0] + buf[m + 1] * v[j][1] + buf[m + 2] * v[j][2];
+      }
+    } else {
+      fdamp[j][0] += buf[m];
+      fdamp[j][1] += buf[m + 1];
+      fdamp[j][2] += buf[m + 2];
+    }
   }
 }
 

@@ -5,9 +5,10 @@
      F_i -= f_pp (v_i - v_j)  over bonds i-j between two aggregate atoms,
      F_i -= f_ub (v_i - v_k)  over the outer pair i-k of every tee (angle),
      F_i -= f_ps v_i          for each bond of i to a wall atom.
-   Contributions are accumulated from the bond and angle neighbor lists
-   (with ghosts when newton_bond is on, then reverse-communicated) and added
-   to the forces of the atoms in the fix group.  The scalar is the energy
+   Contributions are taken from the bond and angle neighbor lists and added
+   straight to the forces of the owned atoms in the fix group; those of
+   ghost atoms (newton_bond on) are accumulated and reverse-communicated
+   to their owners.  The scalar is the energy
    dissipated so far.  See docs/styles/fix_fam_damping.md.
 ------------------------------------------------------------------------- */
 
@@ -41,8 +42,9 @@ class FixFAMDamping : public Fix {
   double f_pp, f_ub, f_ps;
   int *iswall;           // [itype] 1 if wall type
   int nmax;
-  double **fdamp;        // damping force accumulator (local + ghost)
+  double **fdamp;        // damping force accumulator of ghost atoms (newton_bond on)
   double dissipated;     // local dissipated energy (summed in compute_scalar)
+  double revpower;       // F.v of the reverse-communicated contributions (this step)
   int insetup;           // 1 while setup() computes the initial forces
 };
 

@@ -44,6 +44,122 @@ ImproperFAM::~ImproperFAM()
   }
 }
 
+/* ----------------------------------------------------------------------
+   one inversion term t (compile-time p, q, o so that the shared arrays stay in
+   registers); adds its energy to e and its gradient coefficients to a, b, g
+   (T form) or, for cos^2 xi < INV_COS2_DIRECT, its direct gradient to ff
+------------------------------------------------------------------------- */
+
+namespace {
+
+struct ImpShared {
+  double r[4][3], dsq[4], A[3][3], dd[3], T, T2;    // dd[t] = r_p.r_q of term t
+  // gradient coefficients in units of -kp/2 (a: of T, b[t]: of |A_t|^2, g[j]: of r_j^2) and
+  // e = sum_t S_t (cos xi_t - cos xi0_t)^2
+  double a, b[3], g[4], e;
+  bool any, direct, newref;
+};
+
+template <int t, int p, int q, int o, bool FULL>
+inline __attribute__((always_inline)) void improper_term_body(ImpShared &s, double (&ff)[4][3],
+                                                              double (&c0v)[3], double kp,
+                                                              const double *ref, double Asq)
+{
+  const double usq = s.dsq[p], vsq = s.dsq[q], wsq = s.dsq[o];
+  double S = 1.0, dS = 0.0, xs = 0.0, iuv = 0.0;
+  if (!FULL) {
+    S = tee_switch(Asq, usq, vsq, iuv, xs, dS);
+    if (S <= 0.0) return;    // (near-)collinear in-plane tee: term switched off
+  }
+  if (!(Asq * wsq > 0.0)) return;    // coincident atoms, or under/overflow: switched off
+  s.any = true;
+
+  const double *At = s.A[t], *w = s.r[o];
+  // cos^2 xi: the expressions of FAMGeom::inversion_cos2
+  const double iAw = 1.0 / (Asq * wsq);
+  double c2 = 1.0 - s.T2 * iAw;
+  const bool tform = c2 >= INV_COS2_DIRECT;
+  if (!tform) {
+    double P[3];
+    cross3(At, w, P);
+    c2 = lensq3(P) * iAw;
+  }
+  const double cx = sqrt(c2);
+  double c0 = ref[t];
+  if (c0 == FAM_UNSET) {
+    if (!s.newref) {    // c0v: the references incl. the captured ones
+      c0v[0] = ref[0];
+      c0v[1] = ref[1];
+      c0v[2] = ref[2];
+      s.newref = true;
+    }
+    c0v[t] = c0 = cx;
+  }
+
+  const double dc = cx - c0;
+  const double sdc = FULL ? dc : S * dc;
+  s.e += sdc * dc;
+
+  if (tform) {
+    // dE = hc [2 T iAw dT - sin^2 xi (d|A|^2/|A|^2 + dw^2/w^2)], hc = -kp S dc/(2 cx)
+    const double k = sdc * iAw / cx;
+    const double m = k * s.T2 * iAw;
+    s.a += k * s.T;
+    s.b[t] -= m * wsq;
+    s.g[o] -= m * Asq;
+  } else if (c2 > 0.0) {
+    // direct: d cx/dA = (w x P)/(cx |A|^2 |w|^2) - cx A/|A|^2, d cx/dw = (P x A)/(...) - cx w/|w|^2
+    if (!s.direct) {
+      s.direct = true;
+      for (int j = 0; j < 4; j++) ff[j][0] = ff[j][1] = ff[j][2] = 0.0;
+    }
+    const double *u = s.r[p], *v = s.r[q];
+    const double pref = kp * sdc;
+    const double piPAw = pref * iAw / cx;
+    double P[3], wP[3], PA[3], gA[3], gw[3], Gu[3], Gv[3];
+    cross3(At, w, P);
+    cross3(w, P, wP);
+    cross3(P, At, PA);
+    const double ca = pref * cx * iAw * wsq, cw = pref * cx * iAw * Asq;
+    for (int d = 0; d < 3; d++) {
+      gA[d] = piPAw * wP[d] - ca * At[d];
+      gw[d] = piPAw * PA[d] - cw * w[d];
+    }
+    // dE/du = v x gA ; dE/dv = gA x u (A = u x v)
+    cross3(v, gA, Gu);
+    cross3(gA, u, Gv);
+    for (int d = 0; d < 3; d++) {
+      ff[p][d] -= Gu[d];
+      ff[q][d] -= Gv[d];
+      ff[o][d] -= gw[d];
+    }
+  }    // else cos xi = 0: zero subgradient of the cos xi part
+
+  if (!FULL) {
+    // switch: d(S V) = V dS [iuv d|A|^2 - x (du^2/u^2 + dv^2/v^2)], V = kp dc^2/2
+    const double es = -dc * dc * dS;    // V dS in units of -kp/2
+    s.b[t] += es * iuv;
+    s.g[p] -= es * xs / usq;
+    s.g[q] -= es * xs / vsq;
+  }
+}
+
+// one inversion term t: in-plane p, q, out-of-plane o (compile-time, so that the shared
+// arrays stay in registers); fast path when the in-plane tee is inside [10, 170] deg
+template <int t, int p, int q, int o>
+inline __attribute__((always_inline)) void improper_term(ImpShared &s, double (&ff)[4][3],
+                                                         double (&c0v)[3], double kp,
+                                                         const double *ref)
+{
+  // |A_t|^2 = r_p^2 r_q^2 - (r_p.r_q)^2 (the expression of FAMGeom::improper_reference)
+  const double Asq = s.dsq[p] * s.dsq[q] - s.dd[t] * s.dd[t];
+  if (tee_full(Asq, s.dsq[p], s.dsq[q]))
+    improper_term_body<t, p, q, o, true>(s, ff, c0v, kp, ref, Asq);
+  else
+    improper_term_body<t, p, q, o, false>(s, ff, c0v, kp, ref, Asq);
+}
+}    // namespace
+
 /* ---------------------------------------------------------------------- */
 
 void ImproperFAM::compute(int eflag, int vflag)
@@ -55,15 +171,18 @@ void ImproperFAM::compute(int eflag, int vflag)
   //   d cos xi_t = -1/(2 cos xi_t) [2 T dT/(|A_t|^2 w_t^2) - q_t (d|A_t|^2/|A_t|^2 + dw_t^2/w_t^2)]
   // so the gradient of the whole improper is  dE/dr_i = a (dT/dr_i) + sum_j M_ij r_j
   // (dT/dr1 = A2, dT/dr2 = -A1, dT/dr3 = A0; |A_pq|^2 = r_p^2 r_q^2 - (r_p.r_q)^2), one scalar
-  // a and a symmetric 3x3 M collected from the three terms.  cos xi itself is computed as
-  // |A x w|/(|A||w|) with the expressions of FAMGeom::inversion_term_reference (bit-identical
-  // captured references).  Where cos^2 xi < COS2_DIRECT the T form loses digits (it divides
-  // an O(cos xi) difference by cos xi), so such a term uses the direct gradient through
-  // P = A x w (zero subgradient at P = 0).
-  static constexpr double COS2_DIRECT = 1.0e-2;
-
+  // a and a symmetric 3x3 M collected from the three terms.  cos^2 xi = 1 - q_t comes from
+  // FAMGeom::inversion_cos2 (also used by FAMGeom::improper_reference: bit-identical captured
+  // references), which switches to |A x w|^2/(|A|^2 w^2) below INV_COS2_DIRECT; there the
+  // T form of the gradient would also lose digits (it divides an O(cos xi) difference by
+  // cos xi), so such a term uses the direct gradient through P = A x w (zero subgradient at
+  // P = 0).
   int i0, i1, i2, i3, type;
-  double r[4][3], dsq[4], A[3][3], ff[4][3];
+  ImpShared s;
+  double(&r)[4][3] = s.r;
+  double(&dsq)[4] = s.dsq;
+  double(&A)[3][3] = s.A;
+  double ff[4][3], c0v[3];
   double eimproper;
 
   eimproper = 0.0;
@@ -77,10 +196,7 @@ void ImproperFAM::compute(int eflag, int vflag)
   int **improperlist = neighbor->improperlist;
   int nimproperlist = neighbor->nimproperlist;
   int nlocal = atom->nlocal;
-  int newton_bond = force->newton_bond;
-
-  // term t: in-plane p, q, out-of-plane o (positions in c a b d); pair index = t
-  static constexpr int TP[3] = {1, 1, 2}, TQ[3] = {2, 3, 3}, TO[3] = {3, 2, 1};
+  const int newton_bond = force->newton_bond;
 
   for (int n = 0; n < nimproperlist; n++) {
     i0 = improperlist[n][0];
@@ -97,157 +213,91 @@ void ImproperFAM::compute(int eflag, int vflag)
     dsq[1] = lensq3(r[1]);
     dsq[2] = lensq3(r[2]);
     dsq[3] = lensq3(r[3]);
-    if (dsq[1] == 0.0 || dsq[2] == 0.0 || dsq[3] == 0.0)
-      error->one(FLERR, "Improper_style fam: coincident atoms in improper {} {} {} {} at step {}",
-                 tag[i0], tag[i1], tag[i2], tag[i3], update->ntimestep);
 
     cross3(r[1], r[2], A[0]);
     cross3(r[1], r[3], A[1]);
     cross3(r[2], r[3], A[2]);
-    const double T = dot3(r[1], A[2]);
-    const double T2 = T * T;
+    s.T = dot3(r[1], A[2]);
+    s.T2 = s.T * s.T;
+    const double d12 = s.dd[0] = dot3(r[1], r[2]);
+    const double d13 = s.dd[1] = dot3(r[1], r[3]);
+    const double d23 = s.dd[2] = dot3(r[2], r[3]);
 
-    double *ref = fixref->list_ref(FixFAMReference::IMPROPER, n);
-    double c0v[3] = {ref[0], ref[1], ref[2]};
-    bool newref = false;
-    double e = 0.0;
-    bool any = false, direct = false;
+    const double *ref = fixref->list_ref(FixFAMReference::IMPROPER, n);
+    s.newref = s.any = s.direct = false;
+    s.e = s.a = 0.0;
+    s.b[0] = s.b[1] = s.b[2] = 0.0;
+    s.g[1] = s.g[2] = s.g[3] = 0.0;
 
-    // gradient coefficients: a (of dT), b[t] (of |A_t|^2), g[j] (of r_j^2)
-    double a = 0.0, b[3] = {0.0, 0.0, 0.0}, g[4] = {0.0, 0.0, 0.0, 0.0};
+    // term t: in-plane p, q, out-of-plane o (positions in c a b d)
+    improper_term<0, 1, 2, 3>(s, ff, c0v, kp, ref);
+    improper_term<1, 1, 3, 2>(s, ff, c0v, kp, ref);
+    improper_term<2, 2, 3, 1>(s, ff, c0v, kp, ref);
 
-    for (int t = 0; t < 3; t++) {
-      const int p = TP[t], q = TQ[t], o = TO[t];
-      const double usq = dsq[p], vsq = dsq[q], wsq = dsq[o];
-      const double *At = A[t];
-      const double Asq = lensq3(At);
-      // fast path: in-plane tee angle inside [10, 170] deg -> S = 1, dS = 0
-      const bool full = tee_full(Asq, usq, vsq);
-      double S = 1.0, dS = 0.0, xs = 0.0, iuv = 0.0;
-      if (!full) {
-        S = tee_switch(Asq, usq, vsq, iuv, xs, dS);
-        if (S <= 0.0) continue;    // (near-)collinear in-plane tee: term switched off
-      }
-      if (!(Asq * wsq > 0.0)) continue;    // only reachable by under/overflow: switched off
-      any = true;
-
-      double P[3];
-      const double *w = r[o];
-      cross3(At, w, P);
-      const double Psq = lensq3(P);
-      const double iAw = 1.0 / (Asq * wsq);
-      const double c2 = Psq * iAw;
-      const double cx = sqrt(c2);
-      if (c0v[t] == FAM_UNSET) {
-        c0v[t] = cx;
-        newref = true;
-      }
-
-      const double dc = cx - c0v[t];
-      const double V = 0.5 * kp * dc * dc;
-      const double pref = S * kp * dc;
-      e += S * V;
-
-      if (c2 >= COS2_DIRECT) {
-        // T form: dE = hc [2 T iAw dT - sq (d|A|^2/|A|^2 + dw^2/w^2)], hc = -pref/(2 cx)
-        const double hc = -0.5 * pref / cx;
-        const double hq = hc * T2 * iAw;    // hc sin^2 xi
-        a += 2.0 * hc * T * iAw;
-        b[t] -= hq / Asq;
-        g[o] -= hq / wsq;
-      } else if (Psq > 0.0) {
-        // direct: d cx/dA = (w x P)/(cx |A|^2 |w|^2) - cx A/|A|^2, d cx/dw = (P x A)/(...) - cx w/|w|^2
-        if (!direct) {
-          direct = true;
-          for (int j = 0; j < 4; j++) ff[j][0] = ff[j][1] = ff[j][2] = 0.0;
-        }
-        const double *u = r[p], *v = r[q];
-        const double piPAw = pref * iAw / cx;
-        double wP[3], PA[3], gA[3], gw[3], Gu[3], Gv[3];
-        cross3(w, P, wP);
-        cross3(P, At, PA);
-        const double ca = pref * cx * iAw * wsq, cw = pref * cx * iAw * Asq;
-        for (int d = 0; d < 3; d++) {
-          gA[d] = piPAw * wP[d] - ca * At[d];
-          gw[d] = piPAw * PA[d] - cw * w[d];
-        }
-        // dE/du = v x gA ; dE/dv = gA x u (A = u x v)
-        cross3(v, gA, Gu);
-        cross3(gA, u, Gv);
-        for (int d = 0; d < 3; d++) {
-          ff[p][d] -= Gu[d];
-          ff[q][d] -= Gv[d];
-          ff[o][d] -= gw[d];
-        }
-      }    // else cos xi = 0: zero subgradient of the cos xi part
-
-      if (!full) {
-        // switch: d(S V) = V dS [iuv d|A|^2 - x (du^2/u^2 + dv^2/v^2)]
-        const double es = V * dS;
-        b[t] += es * iuv;
-        g[p] -= es * xs / usq;
-        g[q] -= es * xs / vsq;
-      }
+    if (s.newref) fixref->capture(FixFAMReference::IMPROPER, n, c0v);
+    if (!s.any) {
+      // every term contains all three bonds: a bond of length 0 switches all of them off
+      if (dsq[1] == 0.0 || dsq[2] == 0.0 || dsq[3] == 0.0)
+        error->one(FLERR,
+                   "Improper_style fam: coincident atoms in improper {} {} {} {} at step {}",
+                   tag[i0], tag[i1], tag[i2], tag[i3], update->ntimestep);
+      continue;
     }
-
-    if (newref) fixref->capture(FixFAMReference::IMPROPER, n, c0v);
-    if (!any) continue;
+    const double *b = s.b, *g = s.g;
+    const double a = -kp * s.a;    // the coefficients were collected in units of -kp/2
 
     // assemble: d|A_pq|^2/dr_p = 2 r_q^2 r_p - 2 (r_p.r_q) r_q ; dr_j^2/dr_j = 2 r_j
-    const double d12 = dot3(r[1], r[2]), d13 = dot3(r[1], r[3]), d23 = dot3(r[2], r[3]);
-    const double M11 = 2.0 * (g[1] + b[0] * dsq[2] + b[1] * dsq[3]);
-    const double M22 = 2.0 * (g[2] + b[0] * dsq[1] + b[2] * dsq[3]);
-    const double M33 = 2.0 * (g[3] + b[1] * dsq[1] + b[2] * dsq[2]);
-    const double M12 = -2.0 * b[0] * d12, M13 = -2.0 * b[1] * d13, M23 = -2.0 * b[2] * d23;
+    const double M11 = -kp * (g[1] + b[0] * dsq[2] + b[1] * dsq[3]);
+    const double M22 = -kp * (g[2] + b[0] * dsq[1] + b[2] * dsq[3]);
+    const double M33 = -kp * (g[3] + b[1] * dsq[1] + b[2] * dsq[2]);
+    const double M12 = kp * b[0] * d12, M13 = kp * b[1] * d13, M23 = kp * b[2] * d23;
     double G1[3], G2[3], G3[3];
-    for (int d = 0; d < 3; d++) {
-      G1[d] = a * A[2][d] + M11 * r[1][d] + M12 * r[2][d] + M13 * r[3][d];
-      G2[d] = -a * A[1][d] + M12 * r[1][d] + M22 * r[2][d] + M23 * r[3][d];
-      G3[d] = a * A[0][d] + M13 * r[1][d] + M23 * r[2][d] + M33 * r[3][d];
-    }
-    if (direct) {
+#define FAM_IMP_G(d)                                                               \
+  G1[d] = a * A[2][d] + M11 * r[1][d] + M12 * r[2][d] + M13 * r[3][d];             \
+  G2[d] = M12 * r[1][d] + M22 * r[2][d] + M23 * r[3][d] - a * A[1][d];             \
+  G3[d] = a * A[0][d] + M13 * r[1][d] + M23 * r[2][d] + M33 * r[3][d];
+    FAM_IMP_G(0)
+    FAM_IMP_G(1)
+    FAM_IMP_G(2)
+#undef FAM_IMP_G
+    if (s.direct)    // ff holds minus the direct gradients of terms near the cusp
       for (int d = 0; d < 3; d++) {
-        ff[1][d] -= G1[d];
-        ff[2][d] -= G2[d];
-        ff[3][d] -= G3[d];
-        ff[0][d] = -(ff[1][d] + ff[2][d] + ff[3][d]);
+        G1[d] -= ff[1][d];
+        G2[d] -= ff[2][d];
+        G3[d] -= ff[3][d];
       }
-    } else {
-      for (int d = 0; d < 3; d++) {
-        ff[1][d] = -G1[d];
-        ff[2][d] = -G2[d];
-        ff[3][d] = -G3[d];
-        ff[0][d] = G1[d] + G2[d] + G3[d];
-      }
-    }
-
-    if (eflag) eimproper = e;
-
+    // forces: F_j = -G_j (j = a, b, d), F_c = G1 + G2 + G3
     if (newton_bond || i0 < nlocal) {
-      f[i0][0] += ff[0][0];
-      f[i0][1] += ff[0][1];
-      f[i0][2] += ff[0][2];
+      f[i0][0] += G1[0] + G2[0] + G3[0];
+      f[i0][1] += G1[1] + G2[1] + G3[1];
+      f[i0][2] += G1[2] + G2[2] + G3[2];
     }
     if (newton_bond || i1 < nlocal) {
-      f[i1][0] += ff[1][0];
-      f[i1][1] += ff[1][1];
-      f[i1][2] += ff[1][2];
+      f[i1][0] -= G1[0];
+      f[i1][1] -= G1[1];
+      f[i1][2] -= G1[2];
     }
     if (newton_bond || i2 < nlocal) {
-      f[i2][0] += ff[2][0];
-      f[i2][1] += ff[2][1];
-      f[i2][2] += ff[2][2];
+      f[i2][0] -= G2[0];
+      f[i2][1] -= G2[1];
+      f[i2][2] -= G2[2];
     }
     if (newton_bond || i3 < nlocal) {
-      f[i3][0] += ff[3][0];
-      f[i3][1] += ff[3][1];
-      f[i3][2] += ff[3][2];
+      f[i3][0] -= G3[0];
+      f[i3][1] -= G3[1];
+      f[i3][2] -= G3[2];
     }
 
     // LAMMPS virial convention: vb1 = x1 - x2, vb2 = x3 - x2, vb3 = x4 - x3
     if (evflag) {
       double t1[3];
-      for (int d = 0; d < 3; d++) t1[d] = r[3][d] - r[2][d];
+      for (int d = 0; d < 3; d++) {
+        t1[d] = r[3][d] - r[2][d];
+        ff[0][d] = G1[d] + G2[d] + G3[d];
+        ff[2][d] = -G2[d];
+        ff[3][d] = -G3[d];
+      }
+      if (eflag) eimproper = 0.5 * kp * s.e;
       ev_tally(i0, i1, i2, i3, nlocal, newton_bond, eimproper, ff[0], ff[2], ff[3], -r[1][0],
                -r[1][1], -r[1][2], r[2][0] - r[1][0], r[2][1] - r[1][1], r[2][2] - r[1][2],
                t1[0], t1[1], t1[2]);
