@@ -106,11 +106,13 @@ void FixFAMDamping::post_force(int)
   // F.v; contributions to ghost atoms (newton_bond on only) are accumulated in fdamp and
   // reverse-communicated, and unpack_reverse_comm() adds them to the owners' f the same way.
   // Only the ghost part of fdamp is touched, so no per-step scan of all atoms: on one rank
-  // without periodic images (no ghosts) or with newton_bond off there is no accumulator at all.
+  // with newton_bond off there is no accumulator at all.
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
   const int newton_bond = force->newton_bond;
-  const bool ghosts = newton_bond && nall > nlocal;
+  // reverse_comm() is collective: every rank must take the same branch, so the test is on
+  // newton_bond only (a rank may have no ghosts while its neighbour has)
+  const bool ghosts = newton_bond;
   if (ghosts) {
     if (atom->nmax > nmax) {
       nmax = atom->nmax;

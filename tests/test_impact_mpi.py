@@ -1,0 +1,34 @@
+"""One impact on 1 and 2 MPI ranks (wheel route, MPICH) gives the same bonds.
+
+Regression test for a collective-communication bug: fix fam/damping called reverse_comm() only
+on ranks that had ghost atoms, which hangs or corrupts messages as soon as one rank has none
+(a rank holding only a few wall atoms in a fragmenting impact).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from conftest import ROOT, run_lmp
+from fam.datafile import read_data
+
+
+def _final_bonds(out):
+    data = read_data(out / "final.data")
+    return sorted((t, min(a, b), max(a, b)) for t, a, b in data.topo.get("bonds", []))
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_fragmenting_impact_same_bonds_on_one_and_two_ranks(tmp_path, newton):
+    finals = {}
+    for nprocs in (1, 2):
+        out = tmp_path / f"np{nprocs}"
+        # U = 50 m/s fragments case 10 (docs/impact.md); 1 ns covers the breakup; -var
+        # newton is not a deck variable, so newton_bond is set through a tiny wrapper deck
+        wrapper = tmp_path / f"wrap{nprocs}.in"
+        wrapper.write_text(f"newton on {newton}\ninclude {ROOT}/inputs/impact.in\n")
+        run_lmp(wrapper, nprocs=nprocs, cwd=ROOT, timeout=600,
+                variables={"U": 50, "tmax": 1.0, "out": out, "fam_root": ROOT})
+        finals[nprocs] = _final_bonds(out)
+    assert len(finals[1]) < 39            # the impact broke bonds
+    assert finals[1] == finals[2]
