@@ -73,3 +73,15 @@ def mpi():
         lmp = staticmethod(run_lmp)
         python = sys.executable
     return _MPI
+
+
+@pytest.fixture(scope="session")
+def fam_plugin():
+    """The FAM plugin must load: tests that need it fail (never skip) when it does not."""
+    try:
+        famlmp.new_lammps().close()
+    except Exception as exc:  # noqa: BLE001
+        pytest.fail(f"FAM plugin not usable: {exc} (run tools/bootstrap.sh)")
+
+
+needs_plugin = pytest.mark.usefixtures("fam_plugin")

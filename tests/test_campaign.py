@@ -124,19 +124,7 @@ def test_figures_from_a_store(tmp_path):
 
 # --------------------------------------------------------------------------- integration
 
-def _deck_ready() -> str | None:
-    if not DECK.is_file():
-        return f"impact deck {DECK} not written yet"
-    try:
-        from fam.lmp import new_lammps
-
-        new_lammps().close()
-    except Exception as exc:  # noqa: BLE001
-        return f"FAM plugin not usable: {exc}"
-    return None
-
-
-needs_deck = pytest.mark.skipif(_deck_ready() is not None, reason=str(_deck_ready()))
+needs_deck = pytest.mark.usefixtures("fam_plugin")   # the deck and the plugin must work
 
 
 @pytest.fixture(scope="module")

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, run_lmp
+from conftest import ROOT, needs_plugin, run_lmp
 from fam.aggregate.datafile_build import (CAPACITY_MARGIN, EXTRA_CAPACITY, MEASURED_MAX,
                                           aggregate_datafile)
 from fam.datafile import read_data, write_data
@@ -27,16 +27,6 @@ BUNDLED = sorted((ROOT / "inputs" / "aggregates").rglob("*.data")) + sorted(
     (ROOT / "inputs" / "campaigns" / "aggregates_n20").rglob("*.data"))
 
 
-def _styles_available() -> bool:
-    try:
-        from fam.lmp import new_lammps
-        new_lammps().close()
-        return True
-    except Exception:
-        return False
-
-
-needs_plugin = pytest.mark.skipif(not _styles_available(), reason="FAM plugin not built")
 
 
 def test_capacities_keep_the_margin():

@@ -15,26 +15,14 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from conftest import ROOT, run_lmp
+from conftest import ROOT, needs_plugin, run_lmp
 from fam import params as P
 from fam.datafile import DataFile, read_data, write_data
 
 DECK = ROOT / "inputs" / "impact.in"
 AGG = ROOT / "inputs" / "aggregates" / "default.data"
 
-pytestmark = pytest.mark.skipif(not AGG.exists(), reason="bundled aggregate missing")
 
-
-def _styles_available() -> bool:
-    try:
-        from fam.lmp import new_lammps
-        new_lammps().close()
-        return True
-    except Exception:
-        return False
-
-
-needs_plugin = pytest.mark.skipif(not _styles_available(), reason="FAM plugin not built")
 
 
 @pytest.fixture(scope="module")

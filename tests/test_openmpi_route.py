@@ -46,6 +46,8 @@ WHEEL_PY = WHEEL / "bin" / "python"
 WHEEL_PLUGIN = WHEEL / "lib" / "fam-plugins" / "famplugin.so"
 
 _missing = [str(p) for p in (ROUTE_PY, ROUTE_LMP, ROUTE_MPIRUN, ROUTE_PLUGIN) if not p.exists()]
+if _missing and os.environ.get("FAM_REQUIRE_ROUTE"):   # set by .ci/run after building it
+    raise RuntimeError(f"FAM_REQUIRE_ROUTE is set but the Open MPI route is missing: {_missing}")
 pytestmark = pytest.mark.skipif(
     bool(_missing),
     reason=f"Open MPI route not built ({', '.join(_missing)} missing): run "
