@@ -24,6 +24,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <unordered_set>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -434,9 +435,15 @@ void FixFAMTopology::post_integrate()
   nformed += nf;
 
   comm->forward_comm(this);
+
+  // only atoms within 2 bonds of a changed bond's endpoints can change their
+  // configurations or special lists (see affected_atoms)
+
+  std::vector<int> touched;
+  affected_atoms(events, touched);
   bigint added[3], removed[3];
-  regenerate(added, removed);
-  rebuild_special();
+  regenerate(added, removed, &touched);
+  rebuild_special(&touched);
   recount();
 
   // topology neighbor lists must be rebuilt before the forces of this step
@@ -762,9 +769,10 @@ void FixFAMTopology::desired_configurations(int i, std::vector<Conf> *out)
    diff stored against implied configurations on every local atom
 ------------------------------------------------------------------------- */
 
-void FixFAMTopology::regenerate(bigint *nadded, bigint *nremoved)
+void FixFAMTopology::regenerate(bigint *nadded, bigint *nremoved, const std::vector<int> *only)
 {
   const int nlocal = atom->nlocal;
+  const int nloop = only ? static_cast<int>(only->size()) : nlocal;
   std::vector<Conf> want[3];
   for (int k = 0; k < 3; k++) nadded[k] = nremoved[k] = 0;
 
@@ -780,7 +788,8 @@ void FixFAMTopology::regenerate(bigint *nadded, bigint *nremoved)
   const char *const extra[3] = {"extra/angle/per/atom", "extra/dihedral/per/atom",
                                 "extra/improper/per/atom"};
 
-  for (int i = 0; i < nlocal; i++) {
+  for (int ii = 0; ii < nloop; ii++) {
+    const int i = only ? (*only)[ii] : ii;
     desired_configurations(i, want);
     for (int k = 0; k < 3; k++) {
       std::vector<Conf> &des = want[k];
@@ -832,6 +841,44 @@ void FixFAMTopology::regenerate(bigint *nadded, bigint *nremoved)
 }
 
 /* ----------------------------------------------------------------------
+   local atoms (sorted indices) within 2 bonds of an endpoint of a changed
+   bond, walking the updated partner graph (ghosts included) by tag.
+   A configuration containing a changed bond is a path or star of at most 4
+   atoms, so its storage atom reaches the nearer endpoint of the first changed
+   bond on its way through unchanged bonds in at most 2 steps; likewise a
+   1-2/1-3/1-4 distance that changes has a shortest path (old or new graph)
+   whose first changed bond starts at most 2 unchanged bonds from the atom.
+   All other atoms keep their configurations and special lists exactly.
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::affected_atoms(const std::vector<std::array<tagint, 4>> &events,
+                                    std::vector<int> &out)
+{
+  out.clear();
+  std::unordered_set<tagint> seen;
+  std::vector<tagint> frontier, next;
+  for (auto &e : events)
+    for (int k = 1; k <= 2; k++)
+      if (atom->map(e[k]) >= 0 && seen.insert(e[k]).second) frontier.push_back(e[k]);
+  for (int depth = 0; depth < 2 && !frontier.empty(); depth++) {
+    next.clear();
+    for (tagint t : frontier) {
+      const int j = atom->map(t);
+      for (int k = 0; k < npartner[j]; k++) {
+        const tagint q = partner[j][k];
+        if (atom->map(q) >= 0 && seen.insert(q).second) next.push_back(q);
+      }
+    }
+    frontier.swap(next);
+  }
+  for (tagint t : seen) {
+    const int i = local_index(t);
+    if (i >= 0) out.push_back(i);
+  }
+  std::sort(out.begin(), out.end());
+}
+
+/* ----------------------------------------------------------------------
    reference values of a new configuration from the current geometry
 ------------------------------------------------------------------------- */
 
@@ -869,9 +916,10 @@ void FixFAMTopology::set_reference(int kind, int i, int m, const Conf &c)
    section only if the special_bonds weights make LAMMPS store it)
 ------------------------------------------------------------------------- */
 
-void FixFAMTopology::rebuild_special()
+void FixFAMTopology::rebuild_special(const std::vector<int> *only)
 {
   const int nlocal = atom->nlocal;
+  const int nloop = only ? static_cast<int>(only->size()) : nlocal;
   tagint *tag = atom->tag;
   int **nspecial = atom->nspecial;
   tagint **special = atom->special;
@@ -880,7 +928,8 @@ void FixFAMTopology::rebuild_special()
     int j = atom_index(t, "special neighbor");
     out.insert(out.end(), partner[j], partner[j] + npartner[j]);
   };
-  for (int i = 0; i < nlocal; i++) {
+  for (int ii = 0; ii < nloop; ii++) {
+    const int i = only ? (*only)[ii] : ii;
     s12.assign(partner[i], partner[i] + npartner[i]);
     sort_unique(s12);
     raw13.clear();

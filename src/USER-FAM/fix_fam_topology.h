@@ -109,8 +109,10 @@ class FixFAMTopology : public Fix {
   void add_partner(int, tagint);
   void remove_partner(int, tagint);
   void desired_configurations(int, std::vector<Conf> *);
-  void regenerate(bigint *nadded, bigint *nremoved);
-  void rebuild_special();
+  // only: local indices to process (nullptr: all local atoms)
+  void regenerate(bigint *nadded, bigint *nremoved, const std::vector<int> *only = nullptr);
+  void rebuild_special(const std::vector<int> *only = nullptr);
+  void affected_atoms(const std::vector<std::array<tagint, 4>> &events, std::vector<int> &out);
   void recount();
   void set_reference(int kind, int i, int m, const Conf &);
 };
