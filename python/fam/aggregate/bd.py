@@ -43,6 +43,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from fam.geometry import radius_of_gyration
+from fam.aggregate.datafile_build import RHO_P  # kg/m^3, from inputs/fam_cases.json
 from fam.params import particle_mass
 from fam.rotation import as_generator
 
@@ -50,7 +51,6 @@ K_B = 1.380649e-23  # J/K
 AIR_T = 293.15  # K
 AIR_MU = 1.821e-5  # Pa s
 AIR_MFP = 66e-9  # m
-RHO_P = 2600.0  # kg/m^3
 
 
 def cunningham(d_p_m: float, mfp_m: float = AIR_MFP) -> float:

@@ -28,11 +28,13 @@ import numpy as np
 
 from fam.datafile import AGG_MOL, AGG_TYPE, WALL_TYPE, DataFile
 from fam.geometry import coordination_number, radius_of_gyration, touching_pairs
+from fam.params import NANO, load_cases, particle_mass
 from fam.topology import configurations
 
-#: density of aggregate and wall particles (kg/m^3), SPEC.md section 3
-RHO_P = 2600.0
-RHO_S = 2600.0
+#: density of aggregate and wall particles (kg/m^3), from inputs/fam_cases.json (SPEC.md section 3)
+_MATERIAL = load_cases()["material"]
+RHO_P = float(_MATERIAL["rho_p"])
+RHO_S = float(_MATERIAL["rho_s"])
 #: ratio d_s / d_p of wall sphere to primary particle diameter (SPEC.md section 4)
 WALL_DIAMETER_RATIO = 0.25
 
@@ -63,8 +65,7 @@ def sphere_mass_ag(d_nm: float, rho: float = RHO_P) -> float:
 
     20 nm at 2600 kg/m^3: 1.0891e-20 kg = 10.891 ag.
     """
-    d = d_nm * 1e-9
-    return rho * np.pi * d ** 3 / 6.0 * 1e21
+    return particle_mass(d_nm * 1e-9, rho) * NANO["mass"]
 
 
 def format_meta(meta: dict) -> str:
