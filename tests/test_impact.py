@@ -313,3 +313,54 @@ def test_missing_plugin_is_reported(workdir, tmp_path):
     assert proc.returncode != 0
     assert "FAM plugin is NOT loaded" in proc.stdout and "is_available" in proc.stdout
     assert not out.exists()
+
+
+# ---------------------------------------------------------------- speed settings are exact
+PLAIN_SETTINGS = [   # the deck's speed settings -> LAMMPS's plain equivalents
+    ("atom_modify     first agg\n", ""),
+    ("pair_coeff      2 2 $(0.01*v_fam_ds)\n", ""),
+    ("neigh_modify    delay 0 every 1 check yes once yes binsize $(v_fam_ycr+0.2*v_fam_dp)\n",
+     "neigh_modify    delay 0 every 1 check yes exclude type 2 2\n"),
+    ("fix             topo all fam/topology 1 neighcheck agg\n",
+     "fix             topo all fam/topology 1 fullrebuild yes\n"),
+]
+
+
+@needs_plugin
+@pytest.mark.parametrize("case,U", [(10, 0.5), (10, 30), (1, 200)])
+def test_speed_settings_do_not_change_the_trajectory(workdir, tmp_path, case, U):
+    """The deck's speed settings (aggregate atoms first, wall-wall pairs cut off instead of
+    excluded, large bins, fam/topology's skin check over the aggregate instead of LAMMPS's
+    over all atoms, only the topology lists rebuilt after events) give a byte-identical final
+    state to the plain LAMMPS settings: slow (no events), fragmenting, shattering impacts."""
+    text = DECK.read_text()
+    for new, old in PLAIN_SETTINGS:
+        assert text.count(new) == 1, new
+        text = text.replace(new, old)
+    plain = tmp_path / "impact_plain.in"
+    plain.write_text(text)
+    finals = []
+    for deck, name in ((DECK, "fast"), (plain, "plain")):
+        out = tmp_path / name
+        run_lmp(deck, variables={"fam_root": ROOT, "out": out, "case": case, "U": U,
+                                 "tmax": 6, "seed": 3}, cwd=tmp_path, timeout=600)
+        finals.append((out / "final.data").read_bytes())
+    assert finals[0] == finals[1]
+    summary = json.loads((tmp_path / "fast" / "summary.json").read_text())
+    if U >= 30:
+        assert summary["bonds_broken"] > 0      # the comparison covered topology events
+
+
+@needs_plugin
+def test_neighcheck_refuses_a_moving_outsider(workdir, tmp_path):
+    """neighcheck GROUP assumes the atoms outside GROUP never move: a wall given a velocity
+    stops the run with an error naming the group (instead of stale neighbor lists)."""
+    text = DECK.read_text().replace("velocity        wall set 0 0 0 units box",
+                                    "velocity        wall set 0 0 1e-3 units box")
+    bad = tmp_path / "impact_moving_wall.in"
+    bad.write_text(text)
+    proc = run_lmp(bad, variables={"fam_root": ROOT, "out": tmp_path / "o", "U": 10,
+                                   "tmax": 0.2}, cwd=tmp_path, timeout=300, check=False)
+    assert proc.returncode != 0
+    assert "neighcheck agg: an atom outside the group has a nonzero velocity" in (
+        proc.stdout + proc.stderr)

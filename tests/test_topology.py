@@ -467,6 +467,12 @@ def _error_message(new_lammps, tmp_path, edit, x=None, bonds=None, extra=None, r
     (lambda s: s.replace("neigh_modify every 1 delay 0 check yes",
                          "neigh_modify every 1 delay 0 check yes exclude type 1 1"),
      "exclude type 1 1"),
+    (lambda s: s.replace("fam/topology 1 ", "fam/topology 1 neighcheck nosuchgroup "),
+     "group nosuchgroup does not exist"),
+    (lambda s: s.replace("fam/topology 1 ", "fam/topology 1 fullrebuild no ").replace(
+        f"pair_style zero {tu.PAIR_CUT}\npair_coeff * *",
+        f"pair_style lj/cut {tu.PAIR_CUT}\npair_coeff * * 0.0 1.0"),
+     "fullrebuild no requires pair_style zero"),
 ])
 def test_bad_input_gives_clear_error(new_lammps, tmp_path, edit, message):
     assert message in _error_message(new_lammps, tmp_path, edit)

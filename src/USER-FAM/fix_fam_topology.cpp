@@ -14,6 +14,7 @@
 #include "fam_geometry.h"
 #include "fix_fam_reference.h"
 #include "force.h"
+#include "group.h"
 #include "memory.h"
 #include "modify.h"
 #include "neigh_list.h"
@@ -78,7 +79,9 @@ const char *const KINDNAME[3] = {"angle", "dihedral", "improper"};
 
 FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), bondtype_of(nullptr), iswall(nullptr), ycr(nullptr), r0(nullptr),
-    ycr_max(0.0), build13(0), build14(0), list(nullptr), ref(nullptr), maxpartner(0),
+    ycr_max(0.0), build13(0), build14(0), list(nullptr), ref(nullptr), candcutsq(nullptr),
+    checkgroup(-1), checkbit(0), maxhold(0), xhold(nullptr), fullrebuild(-1),
+    topology_only(0), maxpartner(0),
     npartner(nullptr), partner(nullptr), coord(nullptr), partners_valid(0), nbroken(0),
     nformed(0)
 {
@@ -146,6 +149,17 @@ FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
       yesno(breakflag);
     } else if (kw == "create") {
       yesno(createflag);
+    } else if (kw == "fullrebuild") {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix fam/topology fullrebuild", error);
+      fullrebuild = utils::logical(FLERR, arg[iarg + 1], false, lmp);
+      iarg += 2;
+    } else if (kw == "neighcheck") {
+      if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix fam/topology neighcheck", error);
+      checkgroup = group->find(arg[iarg + 1]);
+      if (checkgroup < 0)
+        error->all(FLERR, "Fix fam/topology neighcheck: group {} does not exist", arg[iarg + 1]);
+      checkbit = group->bitmask[checkgroup];
+      iarg += 2;
     } else if (kw == "angletypes") {
       pair2(angletype);
     } else if (kw == "dihedraltypes") {
@@ -167,6 +181,7 @@ FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
 
   memory->create(bondtype_of, ntypes + 1, ntypes + 1, "fam/topology:bondtype_of");
   memory->create(iswall, ntypes + 1, "fam/topology:iswall");
+  memory->create(candcutsq, ntypes + 1, ntypes + 1, "fam/topology:candcutsq");
   for (int i = 0; i <= ntypes; i++) {
     iswall[i] = 0;
     for (int j = 0; j <= ntypes; j++) bondtype_of[i][j] = 0;
@@ -208,6 +223,8 @@ FixFAMTopology::~FixFAMTopology()
   if (modify->get_fix_by_id(id)) atom->delete_callback(id, Atom::GROW);
   memory->destroy(bondtype_of);
   memory->destroy(iswall);
+  memory->destroy(candcutsq);
+  memory->destroy(xhold);
   memory->destroy(npartner);
   memory->destroy(partner);
   memory->destroy(coord);
@@ -220,6 +237,7 @@ int FixFAMTopology::setmask()
   int mask = 0;
   mask |= POST_INTEGRATE;
   mask |= PRE_NEIGHBOR;    // only so that setup_pre_neighbor() is called
+  mask |= POST_NEIGHBOR;   // contact candidates after every neighbor build
   return mask;
 }
 
@@ -321,6 +339,25 @@ void FixFAMTopology::init()
                             "hide contacts from bond creation");
     neighbor->add_request(this, NeighConst::REQ_OCCASIONAL);
   }
+  // the pair lists feed only the contact candidates when the pair style computes nothing;
+  // then an event step rebuilds the topology lists alone (the candidates are patched)
+  const bool pair_zero = force->pair && force->pair_match("zero", 1) == force->pair;
+  if (fullrebuild == 0 && !pair_zero)
+    error->all(FLERR, "Fix fam/topology fullrebuild no requires pair_style zero (other pair "
+                      "styles read the special bits of the pair list, refreshed only by a full "
+                      "rebuild)");
+  topology_only = (fullrebuild == 0) || (fullrebuild < 0 && pair_zero);
+
+  if (checkgroup >= 0 && domain->box_change &&
+      (domain->xperiodic || domain->yperiodic || domain->zperiodic))
+    error->all(FLERR, "Fix fam/topology neighcheck does not support a periodic box that changes "
+                      "size or shape (LAMMPS then shrinks the skin trigger); remove neighcheck");
+  for (int i = 0; i <= atom->ntypes; i++)
+    for (int j = 0; j <= atom->ntypes; j++) {
+      const int bt = bondtype_of[i][j];
+      candcutsq[i][j] = bt ? (r0[bt] + neighbor->skin) * (r0[bt] + neighbor->skin) : 0.0;
+    }
+  candidates.clear();
 
   // ghost atoms must reach 3 bonds (torsions with newton_bond off, 1-4 specials)
 
@@ -390,10 +427,120 @@ void FixFAMTopology::setup_pre_neighbor()
 
 void FixFAMTopology::pre_neighbor() {}
 
+/* ----------------------------------------------------------------------
+   after every neighbor build (positions = the build's reference positions):
+   the contact candidates until the next build
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::setup_post_neighbor()
+{
+  post_neighbor();
+}
+
+void FixFAMTopology::post_neighbor()
+{
+  build_candidates();
+  if (checkgroup < 0) return;
+
+  // neighcheck: remember where the moving atoms are; atoms outside the group must not move
+  if (atom->nmax > maxhold) {
+    maxhold = atom->nmax;
+    memory->destroy(xhold);
+    memory->create(xhold, maxhold, 3, "fam/topology:xhold");
+  }
+  double **x = atom->x, **v = atom->v;
+  int *mask = atom->mask;
+  const int nlocal = atom->nlocal;
+  int moving = 0;
+  for (int i = 0; i < nlocal; i++) {
+    if (mask[i] & checkbit) {
+      xhold[i][0] = x[i][0];
+      xhold[i][1] = x[i][1];
+      xhold[i][2] = x[i][2];
+    } else if (v[i][0] != 0.0 || v[i][1] != 0.0 || v[i][2] != 0.0)
+      moving = 1;
+  }
+  int anymoving;
+  MPI_Allreduce(&moving, &anymoving, 1, MPI_INT, MPI_MAX, world);
+  if (anymoving)
+    error->all(FLERR, "Fix fam/topology neighcheck {}: an atom outside the group has a nonzero "
+                      "velocity (only atoms that never move may be left out of the skin check)",
+               group->names[checkgroup]);
+}
+
+/* ----------------------------------------------------------------------
+   neighcheck: 1 if an atom of the group moved more than half the skin
+   since the last build (LAMMPS's own criterion for a box that is not
+   periodic or does not change), on every rank
+------------------------------------------------------------------------- */
+
+int FixFAMTopology::check_moved()
+{
+  double **x = atom->x;
+  int *mask = atom->mask;
+  int nlocal = atom->nlocal;
+  if (checkgroup == atom->firstgroup) nlocal = atom->nfirst;
+  const double trigger = 0.25 * neighbor->skin * neighbor->skin;
+  int flag = 0;
+  for (int i = 0; i < nlocal; i++) {
+    if (!(mask[i] & checkbit)) continue;
+    const double dx = x[i][0] - xhold[i][0], dy = x[i][1] - xhold[i][1],
+                 dz = x[i][2] - xhold[i][2];
+    if (dx * dx + dy * dy + dz * dz > trigger) flag = 1;
+  }
+  int flagall;
+  MPI_Allreduce(&flag, &flagall, 1, MPI_INT, MPI_MAX, world);
+  return flagall;
+}
+
+/* ----------------------------------------------------------------------
+   LAMMPS rebuilds the lists before any atom has moved more than skin/2
+   from its position at the last build, so a pair farther apart than
+   r0 + skin now cannot come within r0 before the next build: only the
+   pairs within r0 + skin of a created bond type are kept.  The same
+   assumption makes the pair lists themselves complete.
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::build_candidates()
+{
+  candidates.clear();
+  if (!createflag || !list) return;
+  neighbor->build_one(list);
+  double **x = atom->x;
+  int *mask = atom->mask;
+  int *type = atom->type;
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  const int inum = list->inum;
+  int *ilist = list->ilist;
+  int *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    if (i >= nlocal) continue;
+    const int itype = type[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const bool gi = mask[i] & groupbit;
+    const int *jlist = firstneigh[i];
+    const double *cut = candcutsq[itype];
+    for (int jj = 0; jj < numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const int jtype = type[j];
+      const double dx = xi - x[j][0], dy = yi - x[j][1], dz = zi - x[j][2];
+      if (dx * dx + dy * dy + dz * dz > cut[jtype]) continue;    // also: no bond type
+      const bool gj = mask[j] & groupbit;
+      if (!((gi && gj) || (gi && iswall[jtype]) || (gj && iswall[itype]))) continue;
+      if (tag[i] == tag[j]) continue;
+      candidates.push_back({i, j, bondtype_of[itype][jtype]});
+    }
+  }
+}
+
 /* ---------------------------------------------------------------------- */
 
 void FixFAMTopology::post_integrate()
 {
+  if (checkgroup >= 0 && check_moved()) next_reneighbor = update->ntimestep;
   if (update->ntimestep % nevery) return;
   if (!breakflag && !createflag) return;
   if (!partners_valid)
@@ -446,8 +593,47 @@ void FixFAMTopology::post_integrate()
   rebuild_special(&touched);
   recount();
 
-  // topology neighbor lists must be rebuilt before the forces of this step
-  next_reneighbor = update->ntimestep;
+  // topology neighbor lists must be rebuilt before the forces of this step: alone (the
+  // pair lists then still hold newly bonded pairs, which the contact search skips, and
+  // miss newly unbonded ones, which become candidates here) or with all other lists
+
+  if (topology_only) {
+    neighbor->build_topology();
+    ref->invalidate_lists();
+    add_broken_candidates(events);
+  } else
+    next_reneighbor = update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   a pair whose bond just broke was no pair-list entry (1-2 weight 0) but
+   can touch again: a contact candidate until the next neighbor build
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::add_broken_candidates(const std::vector<std::array<tagint, 4>> &events)
+{
+  if (!createflag) return;
+  int *mask = atom->mask;
+  int *type = atom->type;
+  const int nlocal = atom->nlocal;
+  for (const auto &e : events) {
+    if (e[0] != EV_BREAK) continue;
+    int i = atom->map(e[1]);
+    tagint other = e[2];
+    if (i < 0 || i >= nlocal) {
+      i = atom->map(e[2]);
+      other = e[1];
+    }
+    if (i < 0 || i >= nlocal) continue;
+    int j = atom->map(other);
+    if (j < 0) continue;
+    j = domain->closest_image(i, j);
+    const int bt = bondtype_of[type[i]][type[j]];
+    if (!bt) continue;
+    const bool gi = mask[i] & groupbit, gj = mask[j] & groupbit;
+    if (!((gi && gj) || (gi && iswall[type[j]]) || (gj && iswall[type[i]]))) continue;
+    candidates.push_back({i, j, bt});
+  }
 }
 
 /* ----------------------------------------------------------------------
@@ -458,61 +644,42 @@ void FixFAMTopology::find_events(std::vector<tagint> &ev)
 {
   double **x = atom->x;
   int *mask = atom->mask;
-  int *type = atom->type;
   tagint *tag = atom->tag;
-  int *num_bond = atom->num_bond;
-  int **bond_type = atom->bond_type;
-  tagint **bond_atom = atom->bond_atom;
-  const int nlocal = atom->nlocal;
+
+  // breaking: the bond list of the last neighbor build is current (every
+  // topology change forces a build on the same step); its partners are
+  // the closest images
 
   if (breakflag) {
-    for (int i = 0; i < nlocal; i++) {
-      for (int m = 0; m < num_bond[i]; m++) {
-        int bt = bond_type[i][m];
-        if (bt <= 0) continue;
-        int j = domain->closest_image(i, atom_index(bond_atom[i][m], "bond partner"));
-        if (!((mask[i] | mask[j]) & groupbit)) continue;
-        double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
-        double rsq = dx * dx + dy * dy + dz * dz;
-        if (rsq > ycr[bt] * ycr[bt]) {
-          tagint a = tag[i], b = bond_atom[i][m];
-          canon_angle(a, b);
-          ev.insert(ev.end(), {EV_BREAK, a, b, bt});
-        }
+    int **bondlist = neighbor->bondlist;
+    const int nbondlist = neighbor->nbondlist;
+    for (int n = 0; n < nbondlist; n++) {
+      const int i = bondlist[n][0], j = bondlist[n][1], bt = bondlist[n][2];
+      if (bt <= 0) continue;
+      if (!((mask[i] | mask[j]) & groupbit)) continue;
+      const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+      if (dx * dx + dy * dy + dz * dz > ycr[bt] * ycr[bt]) {
+        tagint a = tag[i], b = tag[j];
+        canon_angle(a, b);
+        ev.insert(ev.end(), {EV_BREAK, a, b, bt});
       }
     }
   }
 
-  if (createflag && list) {
-    neighbor->build_one(list);
-    const int inum = list->inum;
-    int *ilist = list->ilist;
-    int *numneigh = list->numneigh;
-    int **firstneigh = list->firstneigh;
-    for (int ii = 0; ii < inum; ii++) {
-      int i = ilist[ii];
-      if (i >= nlocal) continue;
-      int itype = type[i];
-      int *jlist = firstneigh[i];
-      for (int jj = 0; jj < numneigh[i]; jj++) {
-        int j = jlist[jj] & NEIGHMASK;
-        int jtype = type[j];
-        int bt = bondtype_of[itype][jtype];
-        if (!bt) continue;
-        const bool gi = mask[i] & groupbit, gj = mask[j] & groupbit;
-        if (!((gi && gj) || (gi && iswall[jtype]) || (gj && iswall[itype]))) continue;
-        if (tag[i] == tag[j]) continue;
-        double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
-        double rsq = dx * dx + dy * dy + dz * dz;
-        if (rsq > r0[bt] * r0[bt]) continue;
-        bool bonded = false;
-        for (int k = 0; k < npartner[i]; k++)
-          if (partner[i][k] == tag[j]) bonded = true;
-        if (bonded) continue;
-        tagint a = tag[i], b = tag[j];
-        canon_angle(a, b);
-        ev.insert(ev.end(), {EV_CREATE, a, b, bt});
-      }
+  // creation: only the candidates of the last neighbor build can touch
+
+  if (createflag) {
+    for (const auto &c : candidates) {
+      const int i = c[0], j = c[1], bt = c[2];
+      const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+      if (dx * dx + dy * dy + dz * dz > r0[bt] * r0[bt]) continue;
+      bool bonded = false;
+      for (int k = 0; k < npartner[i]; k++)
+        if (partner[i][k] == tag[j]) bonded = true;
+      if (bonded) continue;
+      tagint a = tag[i], b = tag[j];
+      canon_angle(a, b);
+      ev.insert(ev.end(), {EV_CREATE, a, b, bt});
     }
   }
 }

@@ -45,6 +45,8 @@ class FixFAMTopology : public Fix {
   void init_list(int, class NeighList *) override;
   void setup_pre_neighbor() override;
   void pre_neighbor() override;
+  void setup_post_neighbor() override;
+  void post_neighbor() override;
   void post_integrate() override;
   double compute_vector(int) override;
 
@@ -84,6 +86,22 @@ class FixFAMTopology : public Fix {
   class NeighList *list;
   class FixFAMReference *ref;
 
+  // contact candidates: pairs (local i, j, bond type) of the occasional list within
+  // r0 + skin at the last neighbor build (no other pair can reach r0 before the next one)
+  std::vector<std::array<int, 3>> candidates;
+  double **candcutsq;    // [itype][jtype] (r0 + skin)^2 of the created bond type, 0: none
+
+  // neighcheck GROUP: the skin check of the neighbor lists over the atoms of GROUP only
+  int checkgroup, checkbit;    // group index (-1: off) and bitmask
+  int maxhold;
+  double **xhold;              // positions of the GROUP atoms at the last neighbor build
+  int check_moved();
+
+  // on an event step: rebuild only the topology lists (pair style zero) or all lists
+  int fullrebuild;         // -1: automatic, 0: topology lists only, 1: full reneighbor
+  int topology_only;       // what init() decided
+  void add_broken_candidates(const std::vector<std::array<tagint, 4>> &events);
+
   // per-atom state
   int maxpartner;        // capacity of partner lists (atom->maxspecial)
   int *npartner;         // # of bond partners
@@ -103,6 +121,7 @@ class FixFAMTopology : public Fix {
   int local_index(tagint) const;
   int atom_index(tagint, const char *) const;
   bool is_wall_tag(tagint) const;
+  void build_candidates();
   void find_events(std::vector<tagint> &);
   void apply_break(tagint, tagint);
   void apply_create(tagint, tagint, int);
