@@ -2,13 +2,14 @@
 
 Wall time per complete impact (deck set-up incl. wall, run, in-process analysis) with
 fam.campaign.driver.ImpactRunner (one in-process LAMMPS instance, `clear` between impacts),
-for the 40-particle aggregates of case 10 (d_p = 20 nm) and case 1 (d_p = 5 nm) at 0.1, 10
-and 200 m/s, and the projected time of the full paper campaign (12 cases x 14 velocities x
+for the 40-particle aggregates of case 10 (d_p = 20 nm) and case 1 (d_p = 5 nm) at the 14
+velocities of the campaign grid (0.1-200 m/s), and the projected time of the full paper campaign (12 cases x 14 velocities x
 10 aggregates x 100 orientations = 168 000 impacts) on this machine with 2 ranks (perfect task
 farming: one impact per rank at a time).  Also: LAMMPS instance start-up cost, and the
 per-section split of the run time (LAMMPS timing breakdown summed over the deck's chunks).
 
-    python bench/bench_impact.py              # 2 cases x 3 speeds x --orient seeds, writes docs
+    python bench/bench_impact.py              # 2 cases x 14 speeds x --orient seeds, writes docs
+    python bench/bench_impact.py --deck omega_dt=0.5 --section impact-omega0.5   # deck variant
     python bench/bench_impact.py --quick      # case 10 at 10 m/s only, no docs
 """
 
@@ -28,6 +29,7 @@ AGG = {1: ROOT / "inputs/aggregates/dp5_df2.2/agg_00.data",
 # which measured case stands for which campaign case (same d_p => same dt, mass, tau_d)
 STANDS_FOR = {1: [1, 2, 3], 10: [6, 7, 8, 9, 10, 11, 12]}   # cases 4, 5 (d_p = 10): geometric mean
 CAMPAIGN_SPEEDS = 14
+GRID = [0.1, 0.5, 1, 2, 5, 7, 10, 20, 30, 50, 70, 100, 150, 200]   # SPEC.md default grid
 PER_CASE_SPEED = 10 * 100
 
 
@@ -127,7 +129,10 @@ def variants(case: int, U: float, tmax: float, repeat: int) -> list[list]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", type=int, nargs="+", default=[10, 1])
-    ap.add_argument("--speeds", type=float, nargs="+", default=[0.1, 10.0, 200.0])
+    ap.add_argument("--speeds", type=float, nargs="+", default=GRID)
+    ap.add_argument("--deck", nargs="*", default=[], metavar="NAME=VALUE",
+                    help="deck variables for every impact (e.g. omega_dt=0.5)")
+    ap.add_argument("--section", default="impact", help="docs/benchmarks.md section to write")
     ap.add_argument("--orient", type=int, default=1, help="orientation seeds per point")
     ap.add_argument("--split", action="store_true", help="also the timing-section split "
                     "(one extra impact per point with a LAMMPS log)")
@@ -168,13 +173,15 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="fam-bench-impact-"))
     start = instance_startup()
     runner = ImpactRunner(work)
+    deck = dict(kv.split("=", 1) for kv in a.deck)
     rows, per_case, per_case_cpu = [], {}, {}
     for case in a.cases:
         for U in a.speeds:
             walls, cpus, steps, sims, regimes = [], [], [], [], []
             for s in range(a.orient):
                 task = Task(index=0, key=f"c{case}_u{U:g}_s{s}", case=case, U=U,
-                            agg=str(AGG[case]), agg_index=0, orientation=s, seed=s + 1)
+                            agg=str(AGG[case]), agg_index=0, orientation=s, seed=s + 1,
+                            deck=deck)
                 t, c = time.perf_counter(), time.process_time()
                 row = runner.run(task)
                 walls.append(time.perf_counter() - t)
@@ -231,15 +238,21 @@ def main() -> None:
         print(split)
     print("\n".join(proj_lines))
     print(f"LAMMPS instance start-up + close (in-process, with plugin): {start * 1e3:.0f} ms")
-    text = (f"## 2. Impact throughput (40-particle aggregates, Python driver)\n\n"
+    opts = (" --split" if a.split else "") + ("" if a.speeds == GRID else " --speeds " +
+                                               " ".join(f"{u:g}" for u in a.speeds))
+    if deck:
+        opts += " --deck " + " ".join(a.deck) + f" --section {a.section}"
+    title = "## 2. Impact throughput" if a.section == "impact" else "### Impact throughput"
+    text = (f"{title} (40-particle aggregates, Python driver"
+            f"{', deck ' + ', '.join(a.deck) if deck else ''})\n\n"
             f"Machine: {mach}.\n\nCommand: `python bench/bench_impact.py"
-            f"{' --split' if a.split else ''}` (fam.campaign.driver.ImpactRunner, one "
+            f"{opts}` (fam.campaign.driver.ImpactRunner, one "
             f"in-process LAMMPS instance, `clear` between impacts; wall time includes deck "
             f"set-up, wall, run and analysis; aggregates {AGG[10].relative_to(ROOT)} and "
             f"{AGG[1].relative_to(ROOT)}).\n\n{table}\n\n" + "\n".join(proj_lines) +
             f"\n\nLAMMPS instance start-up + close: {start * 1e3:.0f} ms.\n")
     if not a.quick or a.write:
-        write_section("impact", text)
+        write_section(a.section, text)
         if split_rows:
             write_section("impact-split", f"### Where the run time goes (one impact per point, "
                           f"seed 1)\n\nMachine: {mach}.\n\nCommand: `python "

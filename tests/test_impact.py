@@ -224,6 +224,10 @@ def _two_particles(path: Path, bond_types: int):
     ({"agg": "NOBONDTYPES"}, "declares no bonds"),
     ({"angle": 90}, "angle"),
     ({"agg": "BADMASS"}, "not at contact"),
+    ({"omega_dt": 0}, "omega_dt must be in (0, 1]"),
+    ({"omega_dt": 1.5}, "omega_dt must be in (0, 1]"),
+    ({"mts": 0}, "mts must be an integer >= 1"),
+    ({"mts": 2.5}, "mts must be an integer >= 1"),
 ])
 def test_bad_input(workdir, bad, message):
     bad = dict(bad)
@@ -364,3 +368,12 @@ def test_neighcheck_refuses_a_moving_outsider(workdir, tmp_path):
     assert proc.returncode != 0
     assert "neighcheck agg: an atom outside the group has a nonzero velocity" in (
         proc.stdout + proc.stderr)
+
+
+@needs_plugin
+def test_omega_dt_scales_the_stable_step(workdir):
+    """omega_dt sets the step as a multiple of the case's stable step (omega_max dt = 0.2)."""
+    p = P.case_params(10)
+    for w in (0.2, 0.5):
+        _, _, s = impact(workdir, U=50, omega_dt=w, tmax=0.3)
+        assert s["dt"] == pytest.approx(p.nano()["dt_stable"] * w / 0.2, rel=1e-12)

@@ -7,6 +7,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fam_every.h"
 #include "fam_geometry.h"
 #include "fix_fam_reference.h"
 #include "force.h"
@@ -23,7 +24,7 @@ static constexpr double FAM_PI = 3.14159265358979323846;
 
 /* ---------------------------------------------------------------------- */
 
-AngleFAM::AngleFAM(LAMMPS *lmp) : Angle(lmp), k_b(nullptr), k_ub(nullptr), fixref(nullptr)
+AngleFAM::AngleFAM(LAMMPS *lmp) : Angle(lmp), k_b(nullptr), k_ub(nullptr), fixref(nullptr), every(1)
 {
   writedata = 1;
 }
@@ -50,6 +51,8 @@ void AngleFAM::compute(int eflag, int vflag)
 
   eangle = 0.0;
   ev_init(eflag, vflag);
+  const double w = FAMEvery::weight(every, update->ntimestep);
+  if (w == 0.0 && !evflag) return;
 
   fixref->ensure_list(FixFAMReference::ANGLE);
 
@@ -123,6 +126,12 @@ void AngleFAM::compute(int eflag, int vflag)
     f1[1] -= fub * del3y;
     f1[2] -= fub * del3z;
 
+    if (w != 1.0)
+      for (int d = 0; d < 3; d++) {
+        f1[d] *= w;
+        f3[d] *= w;
+      }
+
     if (eflag) eangle = 0.5 * k_b[type] * dc * dc + 0.5 * k_ub[type] * dr * dr;
 
     if (newton_bond || i1 < nlocal) {
@@ -162,6 +171,13 @@ void AngleFAM::allocate()
 /* ----------------------------------------------------------------------
    angle_coeff T k_b k_ub
 ------------------------------------------------------------------------- */
+
+void AngleFAM::settings(int narg, char **arg)
+{
+  every = FAMEvery::parse(lmp, "angle_style fam", narg, arg);
+}
+
+/* ---------------------------------------------------------------------- */
 
 void AngleFAM::coeff(int narg, char **arg)
 {
@@ -215,6 +231,7 @@ void AngleFAM::init()
 void AngleFAM::init_style()
 {
   fixref = FixFAMReference::get_instance(lmp);
+  FAMEvery::check_integrator(lmp, "angle_style fam", every);
 }
 
 /* ----------------------------------------------------------------------

@@ -22,6 +22,7 @@ class AngleFAM : public Angle {
   AngleFAM(class LAMMPS *);
   ~AngleFAM() override;
   void compute(int, int) override;
+  void settings(int, char **) override;
   void coeff(int, char **) override;
   void init() override;
   void init_style() override;
@@ -35,6 +36,7 @@ class AngleFAM : public Angle {
  protected:
   double *k_b, *k_ub;
   class FixFAMReference *fixref;
+  int every;    // forces every this many steps, weighted by it (fam_every.h)
 
   virtual void allocate();
 };

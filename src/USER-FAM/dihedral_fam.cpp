@@ -12,6 +12,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fam_every.h"
 #include "fam_geometry.h"
 #include "fix_fam_reference.h"
 #include "force.h"
@@ -27,7 +28,7 @@ using namespace FAMGeom;
 
 /* ---------------------------------------------------------------------- */
 
-DihedralFAM::DihedralFAM(LAMMPS *lmp) : Dihedral(lmp), k_t(nullptr), fixref(nullptr)
+DihedralFAM::DihedralFAM(LAMMPS *lmp) : Dihedral(lmp), k_t(nullptr), fixref(nullptr), every(1)
 {
   writedata = 1;
 }
@@ -54,6 +55,8 @@ void DihedralFAM::compute(int eflag, int vflag)
 
   edihedral = 0.0;
   ev_init(eflag, vflag);
+  const double w = FAMEvery::weight(every, update->ntimestep);
+  if (w == 0.0 && !evflag) return;
 
   fixref->ensure_list(FixFAMReference::DIHEDRAL);
 
@@ -155,6 +158,13 @@ void DihedralFAM::compute(int eflag, int vflag)
       f3[d] = G3[d] - G2[d];
       f4[d] = -G3[d];
     }
+    if (w != 1.0)
+      for (int d = 0; d < 3; d++) {
+        f1[d] *= w;
+        f2[d] *= w;
+        f3[d] *= w;
+        f4[d] *= w;
+      }
 
     if (eflag) edihedral = sw * V;
 
@@ -200,6 +210,13 @@ void DihedralFAM::allocate()
 /* ----------------------------------------------------------------------
    dihedral_coeff T k_t
 ------------------------------------------------------------------------- */
+
+void DihedralFAM::settings(int narg, char **arg)
+{
+  every = FAMEvery::parse(lmp, "dihedral_style fam", narg, arg);
+}
+
+/* ---------------------------------------------------------------------- */
 
 void DihedralFAM::coeff(int narg, char **arg)
 {
@@ -248,6 +265,7 @@ void DihedralFAM::init()
 void DihedralFAM::init_style()
 {
   fixref = FixFAMReference::get_instance(lmp);
+  FAMEvery::check_integrator(lmp, "dihedral_style fam", every);
 }
 
 /* ---------------------------------------------------------------------- */

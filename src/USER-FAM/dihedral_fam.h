@@ -21,6 +21,7 @@ class DihedralFAM : public Dihedral {
   DihedralFAM(class LAMMPS *);
   ~DihedralFAM() override;
   void compute(int, int) override;
+  void settings(int, char **) override;
   void coeff(int, char **) override;
   void init() override;
   void init_style() override;
@@ -33,6 +34,7 @@ class DihedralFAM : public Dihedral {
  protected:
   double *k_t;
   class FixFAMReference *fixref;
+  int every;    // forces every this many steps, weighted by it (fam_every.h)
 
   virtual void allocate();
 };

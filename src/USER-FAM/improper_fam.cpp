@@ -14,6 +14,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fam_every.h"
 #include "fam_geometry.h"
 #include "fix_fam_reference.h"
 #include "force.h"
@@ -29,7 +30,7 @@ using namespace FAMGeom;
 
 /* ---------------------------------------------------------------------- */
 
-ImproperFAM::ImproperFAM(LAMMPS *lmp) : Improper(lmp), k_p(nullptr), fixref(nullptr)
+ImproperFAM::ImproperFAM(LAMMPS *lmp) : Improper(lmp), k_p(nullptr), fixref(nullptr), every(1)
 {
   writedata = 1;
 }
@@ -187,6 +188,8 @@ void ImproperFAM::compute(int eflag, int vflag)
 
   eimproper = 0.0;
   ev_init(eflag, vflag);
+  const double w = FAMEvery::weight(every, update->ntimestep);
+  if (w == 0.0 && !evflag) return;
 
   fixref->ensure_list(FixFAMReference::IMPROPER);
 
@@ -266,6 +269,12 @@ void ImproperFAM::compute(int eflag, int vflag)
         G2[d] -= ff[2][d];
         G3[d] -= ff[3][d];
       }
+    if (w != 1.0)
+      for (int d = 0; d < 3; d++) {
+        G1[d] *= w;
+        G2[d] *= w;
+        G3[d] *= w;
+      }
     // forces: F_j = -G_j (j = a, b, d), F_c = G1 + G2 + G3
     if (newton_bond || i0 < nlocal) {
       f[i0][0] += G1[0] + G2[0] + G3[0];
@@ -320,6 +329,13 @@ void ImproperFAM::allocate()
    improper_coeff T k_p
 ------------------------------------------------------------------------- */
 
+void ImproperFAM::settings(int narg, char **arg)
+{
+  every = FAMEvery::parse(lmp, "improper_style fam", narg, arg);
+}
+
+/* ---------------------------------------------------------------------- */
+
 void ImproperFAM::coeff(int narg, char **arg)
 {
   if (narg != 2)
@@ -367,6 +383,7 @@ void ImproperFAM::init()
 void ImproperFAM::init_style()
 {
   fixref = FixFAMReference::get_instance(lmp);
+  FAMEvery::check_integrator(lmp, "improper_style fam", every);
 }
 
 /* ---------------------------------------------------------------------- */

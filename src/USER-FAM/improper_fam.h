@@ -21,6 +21,7 @@ class ImproperFAM : public Improper {
   ImproperFAM(class LAMMPS *);
   ~ImproperFAM() override;
   void compute(int, int) override;
+  void settings(int, char **) override;
   void coeff(int, char **) override;
   void init() override;
   void init_style() override;
@@ -33,6 +34,7 @@ class ImproperFAM : public Improper {
  protected:
   double *k_p;
   class FixFAMReference *fixref;
+  int every;    // forces every this many steps, weighted by it (fam_every.h)
 
   virtual void allocate();
 };

@@ -1,0 +1,106 @@
+"""Are the observables of two campaign runs the same within statistical noise? (benchmark tool)
+
+Compares two result stores of the same impacts (same cases, velocities, aggregates and
+orientation seeds) run with different deck settings, e.g. the default time step against a
+larger one (`"deck": {"omega_dt": 0.5}`).  Impacts are paired by (case, U, aggregate,
+orientation seed).  Per (case, U) and pooled over all velocities of a case it reports, for
+zeta/zeta_0, <R_g>/<R_g0>-style fragment R_g ratio, fragment count and the fragmented
+share: the mean of each run, the mean paired difference and its standard error, and
+z = difference / standard error.  Chaotic impacts decorrelate individual outcomes, so the
+paired differences are noise of the size of the outcome spread; a systematic effect shows
+as |z| well above 2 in the pooled rows.  CPU time per impact is reported too.
+
+    python bench/compare_paths.py A.sqlite B.sqlite [--label-a default --label-b fast]
+        [--write SECTION]      # also rewrite that section of docs/benchmarks.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections import defaultdict
+
+from common import md_table, write_section
+
+OBS = (("zeta_ratio", "zeta/zeta0"), ("rg_ratio", "Rg/Rg0"), ("n_fragments", "fragments"),
+       ("fragmented", "P(fragmented)"))
+
+
+def _value(row: dict, key: str) -> float:
+    if key == "fragmented":
+        return 1.0 if row["regime"] == "fragmented" else 0.0
+    return float(row[key])
+
+
+def _rows(path: str) -> dict:
+    from fam.campaign.store import ResultStore
+
+    with ResultStore(path) as store:
+        rows = store.rows()
+    return {(r["case_id"], float(r["U"]), r["agg_index"], r["seed"]): r for r in rows}
+
+
+def _stats(pairs: list[tuple[dict, dict]], key: str) -> tuple[float, float, float, float]:
+    """(mean A, mean B, mean of B - A, standard error of that mean)."""
+    a = [_value(x, key) for x, _ in pairs]
+    b = [_value(y, key) for _, y in pairs]
+    d = [y - x for x, y in zip(a, b)]
+    n = len(d)
+    md = sum(d) / n
+    se = math.sqrt(sum((v - md) ** 2 for v in d) / (n - 1) / n) if n > 1 else float("nan")
+    return sum(a) / n, sum(b) / n, md, se
+
+
+def compare(path_a: str, path_b: str) -> tuple[list[list], list[list], dict]:
+    ra, rb = _rows(path_a), _rows(path_b)
+    common = sorted(set(ra) & set(rb))
+    if not common:
+        raise SystemExit("compare_paths: the two stores share no impact (case, U, agg, seed)")
+    groups: dict = defaultdict(list)
+    for k in common:
+        groups[(k[0], k[1])].append((ra[k], rb[k]))
+        groups[(k[0], "all")].append((ra[k], rb[k]))
+    rows, pooled = [], []
+    cpu = {}
+    for (case, U), pairs in sorted(groups.items(), key=lambda g: (g[0][0], math.inf
+                                                                 if g[0][1] == "all"
+                                                                 else g[0][1])):
+        line = [case, U, len(pairs)]
+        worst = 0.0
+        for key, _name in OBS:
+            ma, mb, md, se = _stats(pairs, key)
+            z = md / se if se and se > 0 else 0.0
+            worst = max(worst, abs(z))
+            line += [f"{ma:.3f}", f"{mb:.3f}", f"{md:+.3f} ± {se:.3f}"]
+        ta = sum(x["run_time"] for x, _ in pairs) / len(pairs)
+        tb = sum(y["run_time"] for _, y in pairs) / len(pairs)
+        line += [f"{worst:.1f}", f"{ta:.2f}", f"{tb:.2f}", f"{ta / tb:.2f}"]
+        (pooled if U == "all" else rows).append(line)
+        if U == "all":
+            cpu[case] = (ta, tb)
+    return rows, pooled, cpu
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("a")
+    ap.add_argument("b")
+    ap.add_argument("--label-a", default="A")
+    ap.add_argument("--label-b", default="B")
+    ap.add_argument("--write", help="rewrite this section of docs/benchmarks.md")
+    ap.add_argument("--intro", default="", help="text above the tables (with --write)")
+    args = ap.parse_args()
+    rows, pooled, _ = compare(args.a, args.b)
+    head = ["case", "U m/s", "pairs"]
+    for _key, name in OBS:
+        head += [f"{name} {args.label_a}", f"{name} {args.label_b}", f"{name} diff ± se"]
+    head += ["max abs z", f"s/impact {args.label_a}", f"s/impact {args.label_b}", "speed-up"]
+    text = (args.intro + "\n\nPooled over the velocities of each case:\n\n"
+            + md_table(head, pooled) + "\n\nPer velocity:\n\n" + md_table(head, rows) + "\n")
+    print(text)
+    if args.write:
+        write_section(args.write, text)
+
+
+if __name__ == "__main__":
+    main()
