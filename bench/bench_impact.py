@@ -132,6 +132,10 @@ def main() -> None:
     ap.add_argument("--speeds", type=float, nargs="+", default=GRID)
     ap.add_argument("--deck", nargs="*", default=[], metavar="NAME=VALUE",
                     help="deck variables for every impact (e.g. omega_dt=0.5)")
+    ap.add_argument("--deck-slow", nargs="*", default=[], metavar="NAME=VALUE",
+                    help="further deck variables only for U <= --slow-max (the velocity_deck "
+                         "of a campaign config)")
+    ap.add_argument("--slow-max", type=float, default=10.0)
     ap.add_argument("--section", default="impact", help="docs/benchmarks.md section to write")
     ap.add_argument("--orient", type=int, default=1, help="orientation seeds per point")
     ap.add_argument("--split", action="store_true", help="also the timing-section split "
@@ -174,6 +178,7 @@ def main() -> None:
     start = instance_startup()
     runner = ImpactRunner(work)
     deck = dict(kv.split("=", 1) for kv in a.deck)
+    deck_slow = dict(kv.split("=", 1) for kv in a.deck_slow)
     rows, per_case, per_case_cpu = [], {}, {}
     for case in a.cases:
         for U in a.speeds:
@@ -181,7 +186,7 @@ def main() -> None:
             for s in range(a.orient):
                 task = Task(index=0, key=f"c{case}_u{U:g}_s{s}", case=case, U=U,
                             agg=str(AGG[case]), agg_index=0, orientation=s, seed=s + 1,
-                            deck=deck)
+                            deck={**deck, **(deck_slow if U <= a.slow_max else {})})
                 t, c = time.perf_counter(), time.process_time()
                 row = runner.run(task)
                 walls.append(time.perf_counter() - t)
@@ -241,10 +246,15 @@ def main() -> None:
     opts = (" --split" if a.split else "") + ("" if a.speeds == GRID else " --speeds " +
                                                " ".join(f"{u:g}" for u in a.speeds))
     if deck:
-        opts += " --deck " + " ".join(a.deck) + f" --section {a.section}"
+        opts += " --deck " + " ".join(a.deck)
+    if deck_slow:
+        opts += " --deck-slow " + " ".join(a.deck_slow) + f" --slow-max {a.slow_max:g}"
+    if a.section != "impact":
+        opts += f" --section {a.section}"
     title = "## 2. Impact throughput" if a.section == "impact" else "### Impact throughput"
     text = (f"{title} (40-particle aggregates, Python driver"
-            f"{', deck ' + ', '.join(a.deck) if deck else ''})\n\n"
+            f"{', deck ' + ', '.join(a.deck) if deck else ''}"
+            f"{'; for U <= %g m/s also ' % a.slow_max + ', '.join(a.deck_slow) if deck_slow else ''})\n\n"
             f"Machine: {mach}.\n\nCommand: `python bench/bench_impact.py"
             f"{opts}` (fam.campaign.driver.ImpactRunner, one "
             f"in-process LAMMPS instance, `clear` between impacts; wall time includes deck "
