@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -227,7 +228,7 @@ def test_sigkill_at_random_moments_then_resume(tiny):
         # the campaign ran faster than the reference run and finished before any kill:
         # start again from an empty store with earlier kills (the test needs real kills)
         for f in db.parent.glob(db.name + "*"):
-            f.unlink()
+            shutil.rmtree(f) if f.is_dir() else f.unlink()    # the store and <db>.work/
         scale /= 2
         assert scale > 0.02, "could not kill the campaign before it finished"
     assert kills >= 1

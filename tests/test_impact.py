@@ -228,6 +228,7 @@ def _two_particles(path: Path, bond_types: int):
     ({"omega_dt": 1.5}, "omega_dt must be in (0, 1]"),
     ({"mts": 0}, "mts must be an integer >= 1"),
     ({"mts": 2.5}, "mts must be an integer >= 1"),
+    ({"chunk_setup": "maybe"}, "chunk_setup must be yes or no"),
 ])
 def test_bad_input(workdir, bad, message):
     bad = dict(bad)
@@ -377,3 +378,17 @@ def test_omega_dt_scales_the_stable_step(workdir):
     for w in (0.2, 0.5):
         _, _, s = impact(workdir, U=50, omega_dt=w, tmax=0.3)
         assert s["dt"] == pytest.approx(p.nano()["dt_stable"] * w / 0.2, rel=1e-12)
+
+
+@needs_plugin
+def test_chunk_setup_no_sets_up_once(workdir):
+    """chunk_setup no: only the first chunk run does LAMMPS's set-up (the others run with
+    pre no); the impact itself is the same (steps, events, end) for a slow impact."""
+    runs = {}
+    for cs in ("yes", "no"):
+        proc, out, s = impact(workdir, U=0.5, tmax=20, chunk_setup=cs)
+        runs[cs] = (proc.stdout.count("Setting up Verlet run"), s)
+    (n_yes, s_yes), (n_no, s_no) = runs["yes"], runs["no"]
+    assert n_no < n_yes and n_yes - n_no >= 10, (n_yes, n_no)
+    for key in ("steps", "bonds_broken", "bonds_formed", "n_fragments", "settled"):
+        assert s_yes[key] == s_no[key], key
