@@ -42,7 +42,8 @@ AngleFAM::~AngleFAM()
 
 /* ---------------------------------------------------------------------- */
 
-void AngleFAM::compute(int eflag, int vflag)
+// the interaction loop; SCALED: multiply the forces by w (every K, fam_every.h)
+template <bool SCALED> void AngleFAM::eval(int eflag, double w)
 {
   int i1, i2, i3, n, type;
   double delx1, dely1, delz1, delx2, dely2, delz2, del3x, del3y, del3z;
@@ -50,11 +51,9 @@ void AngleFAM::compute(int eflag, int vflag)
   double rsq1, rsq2, r1, r2, r13, c, c0, r0, dc, s12, a11, a12, a22, dr, fub;
 
   eangle = 0.0;
-  ev_init(eflag, vflag);
-  const double w = FAMEvery::weight(every, update->ntimestep);
-  if (w == 0.0 && !evflag) return;
 
   fixref->ensure_list(FixFAMReference::ANGLE);
+  double **lref = fixref->list_refs(FixFAMReference::ANGLE);
 
   double **x = atom->x;
   double **f = atom->f;
@@ -93,7 +92,7 @@ void AngleFAM::compute(int eflag, int vflag)
     r13 = sqrt(del3x * del3x + del3y * del3y + del3z * del3z);
 
     // per-interaction references; capture unset ones from this geometry
-    double *ref = fixref->list_ref(FixFAMReference::ANGLE, n);
+    double *ref = lref[n];
     c0 = ref[0];
     r0 = ref[1];
     if (c0 == FAM_UNSET || r0 == FAM_UNSET) {
@@ -126,7 +125,7 @@ void AngleFAM::compute(int eflag, int vflag)
     f1[1] -= fub * del3y;
     f1[2] -= fub * del3z;
 
-    if (w != 1.0)
+    if (SCALED)
       for (int d = 0; d < 3; d++) {
         f1[d] *= w;
         f3[d] *= w;
@@ -154,6 +153,19 @@ void AngleFAM::compute(int eflag, int vflag)
       ev_tally(i1, i2, i3, nlocal, newton_bond, eangle, f1, f3, delx1, dely1, delz1, delx2, dely2,
                delz2);
   }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void AngleFAM::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  const double w = FAMEvery::weight(every, update->ntimestep);
+  if (w == 0.0 && !evflag) return;
+  if (w == 1.0)
+    eval<false>(eflag, 1.0);
+  else
+    eval<true>(eflag, w);
 }
 
 /* ---------------------------------------------------------------------- */

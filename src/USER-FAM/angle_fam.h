@@ -39,6 +39,7 @@ class AngleFAM : public Angle {
   int every;    // forces every this many steps, weighted by it (fam_every.h)
 
   virtual void allocate();
+  template <bool SCALED> void eval(int, double);
 };
 
 }    // namespace LAMMPS_NS

@@ -45,7 +45,8 @@ DihedralFAM::~DihedralFAM()
 
 /* ---------------------------------------------------------------------- */
 
-void DihedralFAM::compute(int eflag, int vflag)
+// the interaction loop; SCALED: multiply the forces by w (every K, fam_every.h)
+template <bool SCALED> void DihedralFAM::eval(int eflag, double w)
 {
   int i1, i2, i3, i4, n, type;
   double b1[3], b2[3], b3[3], A[3], B[3], gA[3], gB[3], t1[3], t2[3];
@@ -54,11 +55,9 @@ void DihedralFAM::compute(int eflag, int vflag)
   double edihedral;
 
   edihedral = 0.0;
-  ev_init(eflag, vflag);
-  const double w = FAMEvery::weight(every, update->ntimestep);
-  if (w == 0.0 && !evflag) return;
 
   fixref->ensure_list(FixFAMReference::DIHEDRAL);
+  double **lref = fixref->list_refs(FixFAMReference::DIHEDRAL);
 
   double **x = atom->x;
   double **f = atom->f;
@@ -107,7 +106,7 @@ void DihedralFAM::compute(int eflag, int vflag)
     iAB = 1.0 / sqrt(Asq * Bsq);
     c = dot3(A, B) * iAB;
 
-    double *ref = fixref->list_ref(FixFAMReference::DIHEDRAL, n);
+    double *ref = lref[n];
     c0 = ref[0];
     if (c0 == FAM_UNSET) {
       c0 = c;
@@ -158,7 +157,7 @@ void DihedralFAM::compute(int eflag, int vflag)
       f3[d] = G3[d] - G2[d];
       f4[d] = -G3[d];
     }
-    if (w != 1.0)
+    if (SCALED)
       for (int d = 0; d < 3; d++) {
         f1[d] *= w;
         f2[d] *= w;
@@ -194,6 +193,19 @@ void DihedralFAM::compute(int eflag, int vflag)
       ev_tally(i1, i2, i3, i4, nlocal, newton_bond, edihedral, f1, f3, f4, -b1[0], -b1[1], -b1[2],
                b2[0], b2[1], b2[2], b3[0], b3[1], b3[2]);
   }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void DihedralFAM::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  const double w = FAMEvery::weight(every, update->ntimestep);
+  if (w == 0.0 && !evflag) return;
+  if (w == 1.0)
+    eval<false>(eflag, 1.0);
+  else
+    eval<true>(eflag, w);
 }
 
 /* ---------------------------------------------------------------------- */

@@ -511,6 +511,35 @@ void FixFAMReference::list_info(int kind, int &nlist, int **&list)
    slot of local atom i holding the interaction with these tags (in order), -1 if none
 ------------------------------------------------------------------------- */
 
+/* ----------------------------------------------------------------------
+   find_slot starting at slot start (wrapping around): the topology lists
+   visit an atom's slots in order, so build_list starts each search after
+   the slot it found last on the same atom (O(slots) per atom instead of
+   O(slots^2)); the tags are compared as in find_slot
+------------------------------------------------------------------------- */
+
+int FixFAMReference::find_slot_from(int kind, int i, const tagint *tags, int start)
+{
+  if (maxslot[kind] <= 0) return -1;
+  int *num, **type;
+  tagint **at[4];
+  topo_arrays(kind, num, type, at);
+  const int na = NATOM[kind];
+  const int ns = num[i] < maxslot[kind] ? num[i] : maxslot[kind];
+  if (start < 0 || start >= ns) start = 0;
+  for (int k = 0; k < ns; k++) {
+    int m = start + k;
+    if (m >= ns) m -= ns;
+    if (type[i][m] <= 0) continue;
+    int a = 0;
+    while (a < na && at[a][i][m] == tags[a]) a++;
+    if (a == na) return m;
+  }
+  return -1;
+}
+
+/* ---------------------------------------------------------------------- */
+
 int FixFAMReference::find_slot(int kind, int i, const tagint *tags)
 {
   if (maxslot[kind] <= 0) return -1;
@@ -583,6 +612,7 @@ void FixFAMReference::build_list(int kind)
   }
 
   tagint tags[4];
+  int last_owner = -1, last_m = -1;
   for (int n = 0; n < nlist; n++) {
     int owner;
     if (newton_bond)
@@ -593,7 +623,11 @@ void FixFAMReference::build_list(int kind)
         if (list[n][a] < owner) owner = list[n][a];
     }
     for (int a = 0; a < na; a++) tags[a] = tag[list[n][a]];
-    const int m = (owner >= 0 && owner < nlocal) ? find_slot(kind, owner, tags) : -1;
+    const int m = (owner >= 0 && owner < nlocal)
+        ? find_slot_from(kind, owner, tags, owner == last_owner ? last_m + 1 : 0)
+        : -1;
+    last_owner = owner;
+    last_m = m;
     if (m < 0)
       error->one(FLERR,
                  "Fix FAM/REFERENCE: {} entry {} (atom IDs {} {} {}) has no storage slot on its "

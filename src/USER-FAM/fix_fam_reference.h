@@ -82,6 +82,9 @@ class FixFAMReference : public Fix {
   void ensure_list(int kind);
   // NVAL[kind] values of entry n of the kind's neighbor topology list
   double *list_ref(int kind, int n) { return listref[kind][n]; }
+  // the whole cache of a kind (valid until the next ensure_list/build_list): hoisted by the
+  // styles out of their interaction loops
+  double **list_refs(int kind) { return listref[kind]; }
   // store captured values for entry n in every local copy of the interaction
   void capture(int kind, int n, const double *values);
 
@@ -134,6 +137,7 @@ class FixFAMReference : public Fix {
   void check_width();
   void topo_arrays(int kind, int *&num, int **&type, tagint ***atoms);
   int find_slot(int kind, int i, const tagint *tags);
+  int find_slot_from(int kind, int i, const tagint *tags, int start);
   void list_info(int kind, int &nlist, int **&list);
 };
 

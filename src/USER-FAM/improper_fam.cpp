@@ -163,7 +163,8 @@ inline __attribute__((always_inline)) void improper_term(ImpShared &s, double (&
 
 /* ---------------------------------------------------------------------- */
 
-void ImproperFAM::compute(int eflag, int vflag)
+// the interaction loop; SCALED: multiply the forces by w (every K, fam_every.h)
+template <bool SCALED> void ImproperFAM::eval(int eflag, double w)
 {
   // Shared-quantity kernel.  With r_j = x_j - x_c (j = 1, 2, 3 for a, b, d), the three
   // planes have normals A0 = r1 x r2 (t=0), A1 = r1 x r3 (t=1), A2 = r2 x r3 (t=2), and
@@ -187,11 +188,9 @@ void ImproperFAM::compute(int eflag, int vflag)
   double eimproper;
 
   eimproper = 0.0;
-  ev_init(eflag, vflag);
-  const double w = FAMEvery::weight(every, update->ntimestep);
-  if (w == 0.0 && !evflag) return;
 
   fixref->ensure_list(FixFAMReference::IMPROPER);
+  double **lref = fixref->list_refs(FixFAMReference::IMPROPER);
 
   double **x = atom->x;
   double **f = atom->f;
@@ -226,7 +225,7 @@ void ImproperFAM::compute(int eflag, int vflag)
     const double d13 = s.dd[1] = dot3(r[1], r[3]);
     const double d23 = s.dd[2] = dot3(r[2], r[3]);
 
-    const double *ref = fixref->list_ref(FixFAMReference::IMPROPER, n);
+    const double *ref = lref[n];
     s.newref = s.any = s.direct = false;
     s.e = s.a = 0.0;
     s.b[0] = s.b[1] = s.b[2] = 0.0;
@@ -269,7 +268,7 @@ void ImproperFAM::compute(int eflag, int vflag)
         G2[d] -= ff[2][d];
         G3[d] -= ff[3][d];
       }
-    if (w != 1.0)
+    if (SCALED)
       for (int d = 0; d < 3; d++) {
         G1[d] *= w;
         G2[d] *= w;
@@ -312,6 +311,19 @@ void ImproperFAM::compute(int eflag, int vflag)
                t1[0], t1[1], t1[2]);
     }
   }
+}
+
+/* ---------------------------------------------------------------------- */
+
+void ImproperFAM::compute(int eflag, int vflag)
+{
+  ev_init(eflag, vflag);
+  const double w = FAMEvery::weight(every, update->ntimestep);
+  if (w == 0.0 && !evflag) return;
+  if (w == 1.0)
+    eval<false>(eflag, 1.0);
+  else
+    eval<true>(eflag, w);
 }
 
 /* ---------------------------------------------------------------------- */

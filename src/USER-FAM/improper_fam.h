@@ -37,6 +37,7 @@ class ImproperFAM : public Improper {
   int every;    // forces every this many steps, weighted by it (fam_every.h)
 
   virtual void allocate();
+  template <bool SCALED> void eval(int, double);
 };
 
 }    // namespace LAMMPS_NS
