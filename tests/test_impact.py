@@ -324,8 +324,11 @@ def test_missing_plugin_is_reported(workdir, tmp_path):
 PLAIN_SETTINGS = [   # the deck's speed settings -> LAMMPS's plain equivalents
     ("atom_modify     first agg\n", ""),
     ("pair_coeff      2 2 $(0.01*v_fam_ds)\n", ""),
-    ("neigh_modify    delay 0 every 1 check yes once yes binsize $(v_fam_ycr+0.2*v_fam_dp)\n",
+    ("neigh_modify    delay 0 every 1 check yes once yes binsize $(v_fam_ycr+v_fam_skin)\n",
      "neigh_modify    delay 0 every 1 check yes exclude type 2 2\n"),
+    ("neighbor        ${fam_skin} bin\n", "neighbor        $(0.2*v_fam_dp) bin\n"),
+    ("comm_modify     cutoff $(3*v_fam_ycr+v_fam_skin) vel yes\n",
+     "comm_modify     cutoff $(3*v_fam_ycr+0.2*v_fam_dp) vel yes\n"),
     ("fix             topo all fam/topology 1 neighcheck agg\n",
      "fix             topo all fam/topology 1 fullrebuild yes\n"),
 ]
@@ -335,7 +338,8 @@ PLAIN_SETTINGS = [   # the deck's speed settings -> LAMMPS's plain equivalents
 @pytest.mark.parametrize("case,U", [(10, 0.5), (10, 30), (1, 200)])
 def test_speed_settings_do_not_change_the_trajectory(workdir, tmp_path, case, U):
     """The deck's speed settings (aggregate atoms first, wall-wall pairs cut off instead of
-    excluded, large bins, fam/topology's skin check over the aggregate instead of LAMMPS's
+    excluded, large bins, a wider skin for fast impacts, fam/topology's skin check over the
+    aggregate instead of LAMMPS's
     over all atoms, only the topology lists rebuilt after events) give a byte-identical final
     state to the plain LAMMPS settings: slow (no events), fragmenting, shattering impacts."""
     text = DECK.read_text()
