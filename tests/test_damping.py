@@ -7,7 +7,7 @@
   reduced mass m/2) within 1 %, a particle bonded to a frozen wall sphere at f_ps/(2m);
 * total momentum is conserved to round-off with damping on and no wall;
 * with damping off a small vibrating aggregate conserves energy (relative drift < 1e-4 over
-  1e5 steps).
+  1e5 steps), also with the soft styles at ``every 4``.
 """
 
 from __future__ import annotations
@@ -177,7 +177,10 @@ def test_momentum_conserved_with_damping(new_lammps, tmp_path, newton):
     assert lmp.get_thermo("ke") < 0.8 * ke0
 
 
-def test_energy_conserved_without_damping(new_lammps, tmp_path):
+@pytest.mark.parametrize("every", [1, 4])
+def test_energy_conserved_without_damping(new_lammps, tmp_path, every):
+    """every = 4: the soft styles with impulse multiple time stepping (every 4 steps, weight
+    4; tests/test_multiple_time_step.py) must conserve energy to the same bound."""
     rng = np.random.default_rng(9)
     x, bonds = tu.random_aggregate(8, seed=19)
     types = np.ones(len(x), int)
@@ -186,7 +189,12 @@ def test_energy_conserved_without_damping(new_lammps, tmp_path):
     f = tmp_path / "e.data"
     tu.make_data(f, x, bonds, types, velocities=v, with_configs=True)
     lmp = new_lammps()
-    lmp.commands_string(tu.deck(f, coeffs=SEMI_STIFF, dt=1e-4))
+    text = tu.deck(f, coeffs=SEMI_STIFF, dt=1e-4)
+    if every > 1:
+        for style in ("angle", "dihedral", "improper"):
+            assert f"{style}_style fam\n" in text
+            text = text.replace(f"{style}_style fam\n", f"{style}_style fam every {every}\n")
+    lmp.commands_string(text)
     out = tmp_path / "etot.txt"
     lmp.command("variable e equal etotal")
     lmp.command(f"fix et all ave/time 10 1 10 v_e file {out} format \" %.15g\"")

@@ -2,8 +2,8 @@
 
 * on steps that are multiples of K the style's forces are K times those of ``every 1``, on
   the other steps zero; the energies are those of ``every 1`` on every step;
-* a vibrating aggregate with damping off conserves energy with ``every 4`` (relative drift
-  below 1e-4 over 1e5 steps, the bound of the every-step test in test_damping.py);
+* energy conservation with ``every 4``: ``test_damping.py::test_energy_conserved_without_damping``
+  (parametrized over every = 1, 4, the same bounds);
 * bad settings stop with errors naming the style.
 """
 
@@ -13,11 +13,9 @@ import numpy as np
 import pytest
 
 import forcecase as fc
-import topology_util as tu
 from fam import lmp as famlmp
 
 SOFT = ("angle", "dihedral", "improper")
-SEMI_STIFF = {"k_b": 1.0, "k_ub": 500.0, "k_t": 0.2, "k_p": 0.2}  # case 11, nano units
 
 
 @pytest.fixture(scope="module")
@@ -61,34 +59,6 @@ def test_every_weights_the_forces_and_keeps_the_energy(lmp, tmp_path, style):
         weight = 3.0 if step % 3 == 0 else 0.0
         assert np.abs(f3 - weight * f1).max() <= 1e-12 * scale, (style, step)
         assert e3 == pytest.approx(e1, rel=1e-13), (style, step)
-
-
-def test_energy_conserved_with_every_4(new_lammps, tmp_path):
-    rng = np.random.default_rng(9)
-    x, bonds = tu.random_aggregate(8, seed=19)
-    types = np.ones(len(x), int)
-    v = rng.normal(scale=0.5, size=x.shape)
-    v -= v.mean(axis=0)
-    f = tmp_path / "e.data"
-    tu.make_data(f, x, bonds, types, velocities=v, with_configs=True)
-    lmp = new_lammps()
-    text = tu.deck(f, coeffs=SEMI_STIFF, dt=1e-4)
-    for style in SOFT:
-        assert f"{style}_style fam\n" in text
-        text = text.replace(f"{style}_style fam\n", f"{style}_style fam every 4\n")
-    lmp.commands_string(text)
-    out = tmp_path / "etot.txt"
-    lmp.command("variable e equal etotal")
-    lmp.command(f"fix et all ave/time 10 1 10 v_e file {out} format \" %.15g\"")
-    lmp.command("run 100000")
-    lmp.command("unfix et")
-    e = np.loadtxt(out)[:, 1]
-    e0 = e[0]
-    nwin = len(e) // 10
-    drift = abs(e[-nwin:].mean() - e[:nwin].mean()) / abs(e0)
-    assert drift < 1e-4, f"relative drift {drift:.2e}"
-    assert np.abs(e - e0).max() / abs(e0) < 1e-3
-    assert lmp.get_thermo("pe") > 1e-3 * abs(e0)      # it did vibrate
 
 
 @pytest.mark.parametrize("args, message", [("every 0", "K must be >= 1"),

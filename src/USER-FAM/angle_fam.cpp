@@ -181,7 +181,7 @@ void AngleFAM::allocate()
 }
 
 /* ----------------------------------------------------------------------
-   angle_coeff T k_b k_ub
+   angle_style fam [every K] (fam_every.h)
 ------------------------------------------------------------------------- */
 
 void AngleFAM::settings(int narg, char **arg)
@@ -189,7 +189,9 @@ void AngleFAM::settings(int narg, char **arg)
   every = FAMEvery::parse(lmp, "angle_style fam", narg, arg);
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   angle_coeff T k_b k_ub
+------------------------------------------------------------------------- */
 
 void AngleFAM::coeff(int narg, char **arg)
 {

@@ -220,7 +220,7 @@ void DihedralFAM::allocate()
 }
 
 /* ----------------------------------------------------------------------
-   dihedral_coeff T k_t
+   dihedral_style fam [every K] (fam_every.h)
 ------------------------------------------------------------------------- */
 
 void DihedralFAM::settings(int narg, char **arg)
@@ -228,7 +228,9 @@ void DihedralFAM::settings(int narg, char **arg)
   every = FAMEvery::parse(lmp, "dihedral_style fam", narg, arg);
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   dihedral_coeff T k_t
+------------------------------------------------------------------------- */
 
 void DihedralFAM::coeff(int narg, char **arg)
 {

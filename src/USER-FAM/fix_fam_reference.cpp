@@ -508,17 +508,14 @@ void FixFAMReference::list_info(int kind, int &nlist, int **&list)
 }
 
 /* ----------------------------------------------------------------------
-   slot of local atom i holding the interaction with these tags (in order), -1 if none
+   slot of local atom i holding the interaction with these tags (in order),
+   -1 if none.  The search starts at slot start and wraps around: the
+   topology lists visit an atom's slots in order, so build_list starts each
+   search after the slot it found last on the same atom (O(slots) per atom
+   instead of O(slots^2)); start = 0 is the plain search
 ------------------------------------------------------------------------- */
 
-/* ----------------------------------------------------------------------
-   find_slot starting at slot start (wrapping around): the topology lists
-   visit an atom's slots in order, so build_list starts each search after
-   the slot it found last on the same atom (O(slots) per atom instead of
-   O(slots^2)); the tags are compared as in find_slot
-------------------------------------------------------------------------- */
-
-int FixFAMReference::find_slot_from(int kind, int i, const tagint *tags, int start)
+int FixFAMReference::find_slot(int kind, int i, const tagint *tags, int start)
 {
   if (maxslot[kind] <= 0) return -1;
   int *num, **type;
@@ -530,25 +527,6 @@ int FixFAMReference::find_slot_from(int kind, int i, const tagint *tags, int sta
   for (int k = 0; k < ns; k++) {
     int m = start + k;
     if (m >= ns) m -= ns;
-    if (type[i][m] <= 0) continue;
-    int a = 0;
-    while (a < na && at[a][i][m] == tags[a]) a++;
-    if (a == na) return m;
-  }
-  return -1;
-}
-
-/* ---------------------------------------------------------------------- */
-
-int FixFAMReference::find_slot(int kind, int i, const tagint *tags)
-{
-  if (maxslot[kind] <= 0) return -1;
-  int *num, **type;
-  tagint **at[4];
-  topo_arrays(kind, num, type, at);
-  const int na = NATOM[kind];
-  const int ns = num[i] < maxslot[kind] ? num[i] : maxslot[kind];
-  for (int m = 0; m < ns; m++) {
     if (type[i][m] <= 0) continue;
     int a = 0;
     while (a < na && at[a][i][m] == tags[a]) a++;
@@ -624,7 +602,7 @@ void FixFAMReference::build_list(int kind)
     }
     for (int a = 0; a < na; a++) tags[a] = tag[list[n][a]];
     const int m = (owner >= 0 && owner < nlocal)
-        ? find_slot_from(kind, owner, tags, owner == last_owner ? last_m + 1 : 0)
+        ? find_slot(kind, owner, tags, owner == last_owner ? last_m + 1 : 0)
         : -1;
     last_owner = owner;
     last_m = m;

@@ -136,8 +136,7 @@ class FixFAMReference : public Fix {
   static bigint tag_key(const tagint *tags, int na);
   void check_width();
   void topo_arrays(int kind, int *&num, int **&type, tagint ***atoms);
-  int find_slot(int kind, int i, const tagint *tags);
-  int find_slot_from(int kind, int i, const tagint *tags, int start);
+  int find_slot(int kind, int i, const tagint *tags, int start = 0);
   void list_info(int kind, int &nlist, int **&list);
 };
 

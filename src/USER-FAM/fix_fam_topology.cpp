@@ -528,8 +528,7 @@ void FixFAMTopology::build_candidates()
       const int jtype = type[j];
       const double dx = xi - x[j][0], dy = yi - x[j][1], dz = zi - x[j][2];
       if (dx * dx + dy * dy + dz * dz > cut[jtype]) continue;    // also: no bond type
-      const bool gj = mask[j] & groupbit;
-      if (!((gi && gj) || (gi && iswall[jtype]) || (gj && iswall[itype]))) continue;
+      if (!contact_allowed(itype, jtype, gi, mask[j] & groupbit)) continue;
       if (tag[i] == tag[j]) continue;
       candidates.push_back({i, j, bondtype_of[itype][jtype]});
     }
@@ -630,8 +629,7 @@ void FixFAMTopology::add_broken_candidates(const std::vector<std::array<tagint, 
     j = domain->closest_image(i, j);
     const int bt = bondtype_of[type[i]][type[j]];
     if (!bt) continue;
-    const bool gi = mask[i] & groupbit, gj = mask[j] & groupbit;
-    if (!((gi && gj) || (gi && iswall[type[j]]) || (gj && iswall[type[i]]))) continue;
+    if (!contact_allowed(type[i], type[j], mask[i] & groupbit, mask[j] & groupbit)) continue;
     candidates.push_back({i, j, bt});
   }
 }

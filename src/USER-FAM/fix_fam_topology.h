@@ -122,6 +122,12 @@ class FixFAMTopology : public Fix {
   int atom_index(tagint, const char *) const;
   bool is_wall_tag(tagint) const;
   void build_candidates();
+  // a contact of these atom types may form a bond: both atoms in the fix group, or one in it
+  // and the other a wall atom (the bond type itself is bondtype_of)
+  bool contact_allowed(int itype, int jtype, bool gi, bool gj) const
+  {
+    return (gi && gj) || (gi && iswall[jtype]) || (gj && iswall[itype]);
+  }
   void find_events(std::vector<tagint> &);
   void apply_break(tagint, tagint);
   void apply_create(tagint, tagint, int);

@@ -338,7 +338,7 @@ void ImproperFAM::allocate()
 }
 
 /* ----------------------------------------------------------------------
-   improper_coeff T k_p
+   improper_style fam [every K] (fam_every.h)
 ------------------------------------------------------------------------- */
 
 void ImproperFAM::settings(int narg, char **arg)
@@ -346,7 +346,9 @@ void ImproperFAM::settings(int narg, char **arg)
   every = FAMEvery::parse(lmp, "improper_style fam", narg, arg);
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   improper_coeff T k_p
+------------------------------------------------------------------------- */
 
 void ImproperFAM::coeff(int narg, char **arg)
 {
