@@ -53,7 +53,7 @@ def section_split(runner_workdir: Path, case: int, U: float, seed: int) -> dict:
     out = runner_workdir / f"split_c{case}_u{U:g}"
     lmp = new_lammps(quiet=False, args=["-screen", "none", "-log", str(log), "-nocite"])
     for k, v in {"U": f"{U:g}", "case": case, "agg": AGG[case], "seed": seed, "out": out,
-                 "fam_root": ROOT}.items():
+                 "fam_root": ROOT, "timers": "normal"}.items():
         lmp.command(f'variable {k} index "{v}"')
     import os
     old = os.getcwd()

@@ -331,6 +331,7 @@ PLAIN_SETTINGS = [   # the deck's speed settings -> LAMMPS's plain equivalents
      "comm_modify     cutoff $(3*v_fam_ycr+0.2*v_fam_dp) vel yes\n"),
     ("fix             topo all fam/topology 1 neighcheck agg\n",
      "fix             topo all fam/topology 1 fullrebuild yes\n"),
+    ("pair_style      none\n", ""),    # own contact search -> pair zero's lists
 ]
 
 
@@ -339,8 +340,8 @@ PLAIN_SETTINGS = [   # the deck's speed settings -> LAMMPS's plain equivalents
 def test_speed_settings_do_not_change_the_trajectory(workdir, tmp_path, case, U):
     """The deck's speed settings (aggregate atoms first, wall-wall pairs cut off instead of
     excluded, large bins, a wider skin for fast impacts, fam/topology's skin check over the
-    aggregate instead of LAMMPS's
-    over all atoms, only the topology lists rebuilt after events) give a byte-identical final
+    aggregate instead of LAMMPS's over all atoms and its own contact search instead of pair
+    lists, only the topology lists rebuilt after events) give a byte-identical final
     state to the plain LAMMPS settings: slow (no events), fragmenting, shattering impacts."""
     text = DECK.read_text()
     for new, old in PLAIN_SETTINGS:

@@ -37,13 +37,17 @@ def fvec(lmp, fix="topo"):
     return [lmp.extract_fix(fix, 0, 1, k) for k in range(8)]
 
 
-def start(new_lammps, tmp_path, x, bonds, types, newton="on", topo_args="", **kw):
+def start(new_lammps, tmp_path, x, bonds, types, newton="on", topo_args="", search="pairlist",
+          **kw):
+    """search "own": neighcheck agg and no pair style (fam/topology's own contact search)."""
     f = tmp_path / "in.data"
     tu.make_data(f, x, bonds, types, with_configs=kw.pop("with_configs", False),
                  reverse=kw.pop("reverse", False), extra=kw.pop("extra", None))
     lmp = new_lammps()
-    lmp.commands_string(tu.deck(f, newton_bond=newton, topo_args=topo_args,
-                                dt=kw.pop("dt", TINY_DT), **kw))
+    if search == "own":
+        topo_args = f"neighcheck agg {topo_args}"
+    text = tu.deck(f, newton_bond=newton, topo_args=topo_args, dt=kw.pop("dt", TINY_DT), **kw)
+    lmp.commands_string(tu.without_pair_style(text) if search == "own" else text)
     return lmp
 
 
@@ -202,13 +206,16 @@ def test_ring_closure_creates_no_duplicates(new_lammps, tmp_path, newton, ring):
     assert got == tu.expected_topology(closed, types)
 
 
+@pytest.mark.parametrize("search", ["pairlist", "own"])
 @pytest.mark.parametrize("newton", ["on", "off"])
 @pytest.mark.parametrize("seed", [11, 12, 13])
-def test_random_breaks_and_creations_match_enumeration(new_lammps, tmp_path, newton, seed):
+def test_random_breaks_and_creations_match_enumeration(new_lammps, tmp_path, newton, seed,
+                                                       search):
     rng = np.random.default_rng(seed)
     xa, bonds = tu.random_aggregate(12, seed=seed)
     x, bonds, types = with_wall(xa, bonds, seed)
-    lmp = start(new_lammps, tmp_path, x, bonds, types, newton=newton, with_configs=True)
+    lmp = start(new_lammps, tmp_path, x, bonds, types, newton=newton, with_configs=True,
+                search=search)
     lmp.command("run 0")
     assert tu.lammps_topology(lmp) == tu.expected_topology(bonds, types)
     nagg = len(xa)
@@ -469,6 +476,7 @@ def _error_message(new_lammps, tmp_path, edit, x=None, bonds=None, extra=None, r
      "exclude type 1 1"),
     (lambda s: s.replace("fam/topology 1 ", "fam/topology 1 neighcheck nosuchgroup "),
      "group nosuchgroup does not exist"),
+    (tu.without_pair_style, "requires the neighcheck keyword or a pair style"),
     (lambda s: s.replace("fam/topology 1 ", "fam/topology 1 fullrebuild no ").replace(
         f"pair_style zero {tu.PAIR_CUT}\npair_coeff * *",
         f"pair_style lj/cut {tu.PAIR_CUT}\npair_coeff * * 0.0 1.0"),
@@ -513,6 +521,30 @@ def test_break_and_create_keywords(new_lammps, tmp_path, args, broken, formed):
     assert ((1, 2) not in bonds) == bool(broken)
     assert ((1, 3) in bonds) == bool(formed)
     assert fvec(lmp)[:2] == [float(broken), float(formed)]
+
+
+@pytest.mark.parametrize("search", ["pairlist", "own"])
+def test_contacts_of_atoms_that_never_move(new_lammps, tmp_path, search):
+    """Atoms outside the neighcheck group never move: the own search still finds their
+    contacts with moving atoms at every build and the contacts between two of them at
+    set-up, as the pair lists do (1-2 bonded dimer of movers; 5 static, touching 1; 3-4 two
+    static atoms in contact, far away)."""
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P, 0.0, 0.0], [100.0, 0.0, 0.0],
+                  [100.0 + 0.99 * tu.D_P, 0.0, 0.0], [0.0, 0.99 * tu.D_P, 0.0]])
+    f = tmp_path / "in.data"
+    tu.make_data(f, x, [(1, 2)], [1] * 5, with_configs=False)
+    lmp = new_lammps()
+    text = tu.deck(f, topo_args=None, integrate=False, dt=TINY_DT)
+    if search == "own":
+        text = tu.without_pair_style(text)
+    lmp.commands_string(text)
+    lmp.command("group movers id 1 2")
+    lmp.command("fix topo agg fam/topology 1" + (" neighcheck movers" if search == "own" else ""))
+    lmp.command("fix nve movers nve")
+    lmp.command("run 1")
+    bonds = [b[1:] for b in tu.lammps_topology(lmp)["bonds"]]
+    assert sorted(bonds) == [(1, 2), (1, 5), (3, 4)]
+    assert fvec(lmp)[:2] == [0.0, 2.0]
 
 
 def test_nevery_checks_only_every_n_steps(new_lammps, tmp_path):

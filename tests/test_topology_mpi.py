@@ -2,7 +2,8 @@
 state with 1, 2 and 3 MPI ranks and newton_bond on and off.
 
 Two random aggregates collide head-on at 2 x 20 m/s: bonds form on contact and the impact
-fragments them.  Every run prints the cumulative broken/formed counters at every step (the
+fragments them.  The contacts come from LAMMPS's pair lists or (``neighcheck``, no pair
+style) from the fix's own cell search: both must give the same events.  Every run prints the cumulative broken/formed counters at every step (the
 event sequence) and writes its final state; all runs must agree exactly on the event
 sequence and the final bond/angle/dihedral/improper sets, and to round-off on positions.
 """
@@ -40,11 +41,16 @@ def two_aggregates(tmp_path):
     return f
 
 
-def deck_file(tmp_path, datafile, newton, tag):
+def deck_file(tmp_path, datafile, newton, tag, search="pairlist"):
+    """search: "pairlist" (contacts from LAMMPS's pair lists) or "own" (neighcheck: the
+    fix's own cell search, no pair style)."""
     out = tmp_path / f"final_{tag}.data"
     events = tmp_path / f"events_{tag}.txt"
     text = tu.deck(datafile, newton_bond=newton, boundary="s s s", dt=5e-4,
-                   damping="13.37 0.1337 30.0")
+                   damping="13.37 0.1337 30.0",
+                   topo_args="neighcheck agg" if search == "own" else "")
+    if search == "own":
+        text = tu.without_pair_style(text)
     text += "\n".join([
         "variable nb equal f_topo[1]",
         "variable nf equal f_topo[2]",
@@ -67,11 +73,12 @@ def runs(tmp_path_factory):
     results = {}
     for newton in ("on", "off"):
         for nprocs in (1, 2, 3):
-            tag = f"{newton}{nprocs}"
-            deck, out, events = deck_file(tmp, data, newton, tag)
-            proc = run_lmp(deck, nprocs=nprocs, cwd=tmp, timeout=300)
-            ev = np.loadtxt(events, comments="#")
-            results[tag] = (read_data(out), ev, proc.stdout)
+            for search in ("pairlist", "own"):
+                tag = f"{newton}{nprocs}" + ("own" if search == "own" else "")
+                deck, out, events = deck_file(tmp, data, newton, tag, search)
+                proc = run_lmp(deck, nprocs=nprocs, cwd=tmp, timeout=300)
+                ev = np.loadtxt(events, comments="#")
+                results[tag] = (read_data(out), ev, proc.stdout)
     return results
 
 
@@ -99,7 +106,8 @@ def test_collision_fragments_and_forms_bonds(runs):
     assert tu.typed_sets(data) == tu.expected_topology(final_bonds, data.types)
 
 
-@pytest.mark.parametrize("tag", ["on2", "on3", "off1", "off2", "off3"])
+@pytest.mark.parametrize("tag", ["on2", "on3", "off1", "off2", "off3",
+                                 "on1own", "on2own", "on3own", "off1own", "off2own", "off3own"])
 def test_same_events_and_final_state(runs, tag):
     ref_data, ref_ev, _ = runs["on1"]
     data, ev, _ = runs[tag]

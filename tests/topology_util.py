@@ -173,6 +173,14 @@ def deck(datafile, newton_bond="on", topo_args="", damping=None, boundary="f f f
     return "\n".join(lines) + "\n"
 
 
+def without_pair_style(text):
+    """The deck of :func:`deck` with ``pair_style none`` (for fam/topology's own contact
+    search, keyword neighcheck)."""
+    old = f"pair_style zero {PAIR_CUT}\npair_coeff * *\n"
+    assert old in text
+    return text.replace(old, "pair_style none\n")
+
+
 def lammps_data(lmp):
     """Current state of ``lmp`` as a DataFile (through LAMMPS write_data)."""
     with tempfile.TemporaryDirectory() as tmp:

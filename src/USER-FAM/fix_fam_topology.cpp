@@ -80,8 +80,8 @@ const char *const KINDNAME[3] = {"angle", "dihedral", "improper"};
 FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), bondtype_of(nullptr), iswall(nullptr), ycr(nullptr), r0(nullptr),
     ycr_max(0.0), build13(0), build14(0), list(nullptr), ref(nullptr), candcutsq(nullptr),
-    checkgroup(-1), checkbit(0), maxhold(0), xhold(nullptr), fullrebuild(-1),
-    topology_only(0), maxpartner(0),
+    checkgroup(-1), checkbit(0), maxhold(0), xhold(nullptr), ownsearch(0), cellsize(0.0),
+    fullrebuild(-1), topology_only(0), maxpartner(0),
     npartner(nullptr), partner(nullptr), coord(nullptr), partners_valid(0), nbroken(0),
     nformed(0)
 {
@@ -305,13 +305,20 @@ void FixFAMTopology::init()
   build13 = !(w13 && w14);
   build14 = build13 && !w14;
 
-  // creation needs an occasional pair list reaching r0 of every created bond type
+  // creation needs the contact search: the fix's own cells with neighcheck (the atoms
+  // outside the group never move), else an occasional pair list reaching r0 of every
+  // created bond type
 
-  if (createflag) {
+  // (list is not reset here: LAMMPS calls init_list() only when the requests change)
+  ownsearch = createflag && checkgroup >= 0;
+  if (ownsearch) {
+    cellsize = 0.0;
+    for (auto &b : bondtype_args) cellsize = MAX(cellsize, r0[b[2]] + neighbor->skin);
+  } else if (createflag) {
     if (!force->pair)
       error->all(FLERR,
-                 "Fix fam/topology bond creation requires a pair style whose cutoff reaches r0 "
-                 "of the created bonds, e.g. pair_style zero {:.8g}",
+                 "Fix fam/topology bond creation requires the neighcheck keyword or a pair "
+                 "style whose cutoff reaches r0 of the created bonds, e.g. pair_style zero {:.8g}",
                  ycr_max);
     for (auto &b : bondtype_args) {
       double cutsq = force->pair->cutsq[b[0]][b[1]];
@@ -339,13 +346,14 @@ void FixFAMTopology::init()
                             "hide contacts from bond creation");
     neighbor->add_request(this, NeighConst::REQ_OCCASIONAL);
   }
-  // the pair lists feed only the contact candidates when the pair style computes nothing;
-  // then an event step rebuilds the topology lists alone (the candidates are patched)
-  const bool pair_zero = force->pair && force->pair_match("zero", 1) == force->pair;
+  // the pair lists feed only the contact candidates when the pair style computes nothing
+  // (or there is none); then an event step rebuilds the topology lists alone (the
+  // candidates are patched)
+  const bool pair_zero = !force->pair || force->pair_match("zero", 1) == force->pair;
   if (fullrebuild == 0 && !pair_zero)
-    error->all(FLERR, "Fix fam/topology fullrebuild no requires pair_style zero (other pair "
-                      "styles read the special bits of the pair list, refreshed only by a full "
-                      "rebuild)");
+    error->all(FLERR, "Fix fam/topology fullrebuild no requires pair_style zero or none (other "
+                      "pair styles read the special bits of the pair list, refreshed only by a "
+                      "full rebuild)");
   topology_only = (fullrebuild == 0) || (fullrebuild < 0 && pair_zero);
 
   if (checkgroup >= 0 && domain->box_change &&
@@ -434,15 +442,24 @@ void FixFAMTopology::pre_neighbor() {}
 
 void FixFAMTopology::setup_post_neighbor()
 {
-  post_neighbor();
+  build_candidates(true);
+  hold_positions();
 }
 
 void FixFAMTopology::post_neighbor()
 {
-  build_candidates();
-  if (checkgroup < 0) return;
+  build_candidates(false);
+  hold_positions();
+}
 
-  // neighcheck: remember where the moving atoms are; atoms outside the group must not move
+/* ----------------------------------------------------------------------
+   neighcheck: remember where the moving atoms are; atoms outside the
+   group must not move
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::hold_positions()
+{
+  if (checkgroup < 0) return;
   if (atom->nmax > maxhold) {
     maxhold = atom->nmax;
     memory->destroy(xhold);
@@ -501,10 +518,15 @@ int FixFAMTopology::check_moved()
    assumption makes the pair lists themselves complete.
 ------------------------------------------------------------------------- */
 
-void FixFAMTopology::build_candidates()
+void FixFAMTopology::build_candidates(bool setup)
 {
   candidates.clear();
-  if (!createflag || !list) return;
+  if (!createflag) return;
+  if (ownsearch) {
+    search_cells(setup && static_bondable());
+    return;
+  }
+  if (!list) return;
   neighbor->build_one(list);
   double **x = atom->x;
   int *mask = atom->mask;
@@ -532,6 +554,106 @@ void FixFAMTopology::build_candidates()
       if (tag[i] == tag[j]) continue;
       candidates.push_back({i, j, bondtype_of[itype][jtype]});
     }
+  }
+}
+
+/* ----------------------------------------------------------------------
+   1 if two atoms outside the neighcheck group (they never move) could
+   form a bond: a bond type joins two of their atom types.  Such pairs
+   are searched only at set-up: their distance never changes, so they
+   bond on the first step or never.
+------------------------------------------------------------------------- */
+
+int FixFAMTopology::static_bondable()
+{
+  const int ntypes = atom->ntypes;
+  std::vector<int> mine(ntypes + 1, 0), all(ntypes + 1, 0);
+  const int *mask = atom->mask, *type = atom->type;
+  for (int i = 0; i < atom->nlocal; i++)
+    if (!(mask[i] & checkbit)) mine[type[i]] = 1;
+  MPI_Allreduce(mine.data(), all.data(), ntypes + 1, MPI_INT, MPI_MAX, world);
+  for (int a = 1; a <= ntypes; a++)
+    for (int b = a; b <= ntypes; b++)
+      if (all[a] && all[b] && bondtype_of[a][b]) return 1;
+  return 0;
+}
+
+/* ----------------------------------------------------------------------
+   own contact search (neighcheck): every owned and ghost atom goes into
+   a cubic cell of size max(r0) + skin, keyed by a hash of its integer
+   cell coordinates (no grid over the box, which grows without bound when
+   fragments fly off; two cells with the same key merge, which only adds
+   pairs to test).  Each owned atom of the group (all owned atoms if
+   all_local) tests the atoms of its 27 neighbouring cells.  A pair of two
+   searched owned atoms is kept once (smaller tag first); the others as
+   found (events are deduplicated across ranks anyway).  Same pairs as the
+   pair-list search: all unbonded pairs within r0 + skin that can bond.
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::search_cells(bool all_local)
+{
+  double **x = atom->x;
+  int *mask = atom->mask;
+  int *type = atom->type;
+  tagint *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  const double inv = 1.0 / cellsize;
+  auto cell = [inv](double c) { return static_cast<long long>(std::floor(c * inv)); };
+  auto key = [](long long ix, long long iy, long long iz) {
+    return static_cast<unsigned long long>(ix) * 73856093ULL ^
+        static_cast<unsigned long long>(iy) * 19349663ULL ^
+        static_cast<unsigned long long>(iz) * 83492791ULL;
+  };
+
+  cellatoms.resize(nall);
+  for (int i = 0; i < nall; i++)
+    cellatoms[i] = {key(cell(x[i][0]), cell(x[i][1]), cell(x[i][2])), i};
+  std::sort(cellatoms.begin(), cellatoms.end());
+  cellrange.clear();
+  for (int b = 0; b < nall;) {
+    int e = b + 1;
+    while (e < nall && cellatoms[e].first == cellatoms[b].first) e++;
+    cellrange[cellatoms[b].first] = {b, e};
+    b = e;
+  }
+
+  int nlast = nlocal;
+  if (!all_local && checkgroup == atom->firstgroup) nlast = atom->nfirst;
+  for (int i = 0; i < nlast; i++) {
+    if (!all_local && !(mask[i] & checkbit)) continue;
+    const int itype = type[i];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const bool gi = mask[i] & groupbit;
+    const double *cut = candcutsq[itype];
+    const long long cx = cell(xi), cy = cell(yi), cz = cell(zi);
+    int seen[27], nseen = 0;
+    for (int dx = -1; dx <= 1; dx++)
+      for (int dy = -1; dy <= 1; dy++)
+        for (int dz = -1; dz <= 1; dz++) {
+          auto it = cellrange.find(key(cx + dx, cy + dy, cz + dz));
+          if (it == cellrange.end()) continue;
+          const int b = it->second.first, e = it->second.second;
+          if (std::find(seen, seen + nseen, b) != seen + nseen) continue;    // merged key
+          seen[nseen++] = b;
+          for (int p = b; p < e; p++) {
+            const int j = cellatoms[p].second;
+            if (j == i) continue;
+            if (j < nlocal && (all_local || (mask[j] & checkbit)) && tag[j] < tag[i]) continue;
+            const int jtype = type[j];
+            const double ddx = xi - x[j][0], ddy = yi - x[j][1], ddz = zi - x[j][2];
+            if (ddx * ddx + ddy * ddy + ddz * ddz > cut[jtype]) continue;    // also: no bond type
+            if (!contact_allowed(itype, jtype, gi, mask[j] & groupbit)) continue;
+            if (tag[i] == tag[j]) continue;
+            // bonded pairs are no candidates (as in the pair lists, where 1-2 pairs have
+            // weight 0); a pair whose bond breaks is added by add_broken_candidates()
+            bool bonded = false;
+            for (int k = 0; k < npartner[i]; k++)
+              if (partner[i][k] == tag[j]) bonded = true;
+            if (bonded) continue;
+            candidates.push_back({i, j, bondtype_of[itype][jtype]});
+          }
+        }
   }
 }
 

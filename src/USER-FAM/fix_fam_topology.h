@@ -31,6 +31,7 @@ FixStyle(fam/topology,FixFAMTopology);
 #include "fix.h"
 
 #include <array>
+#include <unordered_map>
 #include <vector>
 
 namespace LAMMPS_NS {
@@ -96,6 +97,18 @@ class FixFAMTopology : public Fix {
   int maxhold;
   double **xhold;              // positions of the GROUP atoms at the last neighbor build
   int check_moved();
+  void hold_positions();
+
+  // with neighcheck the contact search is the fix's own (no LAMMPS pair list): cells of
+  // size max(r0) + skin over all owned and ghost atoms, searched around the GROUP atoms
+  // only (the others never move); pairs of two static atoms only at set-up, if a bond type
+  // joins their types (see search_cells)
+  int ownsearch;                // 1: own cell search (neighcheck and bond creation)
+  double cellsize;
+  std::vector<std::pair<unsigned long long, int>> cellatoms;    // (cell key, atom), sorted
+  std::unordered_map<unsigned long long, std::pair<int, int>> cellrange;    // key -> [begin, end)
+  int static_bondable();
+  void search_cells(bool all_local);
 
   // on an event step: rebuild only the topology lists (pair style zero) or all lists
   int fullrebuild;         // -1: automatic, 0: topology lists only, 1: full reneighbor
@@ -121,7 +134,7 @@ class FixFAMTopology : public Fix {
   int local_index(tagint) const;
   int atom_index(tagint, const char *) const;
   bool is_wall_tag(tagint) const;
-  void build_candidates();
+  void build_candidates(bool setup);
   // a contact of these atom types may form a bond: both atoms in the fix group, or one in it
   // and the other a wall atom (the bond type itself is bondtype_of)
   bool contact_allowed(int itype, int jtype, bool gi, bool gj) const
