@@ -215,7 +215,7 @@ def test_random_breaks_and_creations_match_enumeration(new_lammps, tmp_path, new
     xa, bonds = tu.random_aggregate(12, seed=seed)
     x, bonds, types = with_wall(xa, bonds, seed)
     lmp = start(new_lammps, tmp_path, x, bonds, types, newton=newton, with_configs=True,
-                search=search)
+                search=search, topo_args="listcheck yes")
     lmp.command("run 0")
     assert tu.lammps_topology(lmp) == tu.expected_topology(bonds, types)
     nagg = len(xa)
@@ -545,6 +545,24 @@ def test_contacts_of_atoms_that_never_move(new_lammps, tmp_path, search):
     bonds = [b[1:] for b in tu.lammps_topology(lmp)["bonds"]]
     assert sorted(bonds) == [(1, 2), (1, 5), (3, 4)]
     assert fvec(lmp)[:2] == [0.0, 2.0]
+
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_event_next_to_a_turned_off_bond(new_lammps, tmp_path, newton):
+    """A turned-off bond (type < 0) on an atom touched by an event: the topology lists are
+    then rebuilt by LAMMPS (the patch does not guess its list builder); the new contact
+    bond forms and the turned-off bond stays in the graph."""
+    x = np.array([[0.0, 0.0, 0.0], [tu.D_P, 0.0, 0.0], [2 * tu.D_P, 0.0, 0.0],
+                  [0.0, 0.99 * tu.D_P, 0.0]])
+    lmp = start(new_lammps, tmp_path, x, [(1, 2), (2, 3)], [1] * 4, newton=newton,
+                topo_args="listcheck yes")
+    lmp.command("group pair23 id 2 3")
+    lmp.command("delete_bonds pair23 bond 1")
+    lmp.command("run 1")
+    # (write_data writes |type|: the turned-off bond appears as type 1)
+    bonds = sorted(tu.lammps_topology(lmp)["bonds"])
+    assert bonds == [(1, 1, 2), (1, 1, 4), (1, 2, 3)]
+    assert fvec(lmp)[:2] == [0.0, 1.0]
 
 
 def test_nevery_checks_only_every_n_steps(new_lammps, tmp_path):

@@ -3,7 +3,8 @@ state with 1, 2 and 3 MPI ranks and newton_bond on and off.
 
 Two random aggregates collide head-on at 2 x 20 m/s: bonds form on contact and the impact
 fragments them.  The contacts come from LAMMPS's pair lists or (``neighcheck``, no pair
-style) from the fix's own cell search: both must give the same events.  Every run prints the cumulative broken/formed counters at every step (the
+style) from the fix's own cell search: both must give the same events.  ``listcheck yes``
+compares every patched topology list with LAMMPS's own build, entry by entry.  Every run prints the cumulative broken/formed counters at every step (the
 event sequence) and writes its final state; all runs must agree exactly on the event
 sequence and the final bond/angle/dihedral/improper sets, and to round-off on positions.
 """
@@ -48,7 +49,7 @@ def deck_file(tmp_path, datafile, newton, tag, search="pairlist"):
     events = tmp_path / f"events_{tag}.txt"
     text = tu.deck(datafile, newton_bond=newton, boundary="s s s", dt=5e-4,
                    damping="13.37 0.1337 30.0",
-                   topo_args="neighcheck agg" if search == "own" else "")
+                   topo_args="listcheck yes" + (" neighcheck agg" if search == "own" else ""))
     if search == "own":
         text = tu.without_pair_style(text)
     text += "\n".join([

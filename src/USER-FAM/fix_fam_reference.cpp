@@ -26,6 +26,7 @@
 #include "neighbor.h"
 #include "update.h"
 
+#include <algorithm>
 #include <cstring>
 
 using namespace LAMMPS_NS;
@@ -161,6 +162,57 @@ void FixFAMReference::ensure_list(int kind)
 void FixFAMReference::invalidate_lists()
 {
   for (int k = 0; k < NKIND; k++) stale[k] = 1;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixFAMReference::patch_list(int kind, int **oldlist, int nold, const int *from,
+                                 const int *owner, const int *slot)
+{
+  if (!used[kind] || maxslot[kind] <= 0) return;
+  if (stale[kind] || list_ncalls[kind] != neighbor->ncalls || listptr_seen[kind] != oldlist ||
+      nlist_seen[kind] != nold) {
+    stale[kind] = 1;
+    return;
+  }
+  int nlist, **list;
+  list_info(kind, nlist, list);
+  const int na = NATOM[kind];
+  const int nv = NVAL[kind];
+  tagint *tag = atom->tag;
+  patchbuf.resize(nlist);
+  for (int n = 0; n < nlist; n++) {
+    if (from[n] >= 0) {
+      patchbuf[n] = listref[kind][from[n]];
+      continue;
+    }
+    // a new entry: the same bookkeeping as build_list() for its slot
+    const int i = owner[n], m = slot[n];
+    if (i >= ninit) init_rows(i + 1);
+    tagint tags[4];
+    for (int a = 0; a < na; a++) tags[a] = tag[list[n][a]];
+    bigint &kk = key[kind][i][m];
+    double *r = &ref[kind][i][m * nv];
+    const bigint want = tag_key(tags, na);
+    if (kk != want) {
+      if (kk != 0) {
+        nlost++;
+        for (int v = 0; v < nv; v++) r[v] = FAM_UNSET;
+      }
+      kk = want;
+    }
+    patchbuf[n] = r;
+  }
+  if (nlist > maxlist[kind]) {
+    maxlist[kind] = nlist + nlist / 4 + 16;
+    listref[kind] = (double **) memory->srealloc(listref[kind], sizeof(double *) * maxlist[kind],
+                                                 "fam/reference:listref");
+  }
+  std::copy(patchbuf.begin(), patchbuf.end(), listref[kind]);
+  list_ncalls[kind] = neighbor->ncalls;
+  listptr_seen[kind] = list;
+  nlist_seen[kind] = nlist;
+  stale[kind] = 0;
 }
 
 /* ----------------------------------------------------------------------

@@ -56,6 +56,8 @@ FixStyle(FAM/REFERENCE,FixFAMReference);
 
 #include "fix.h"
 
+#include <vector>
+
 namespace LAMMPS_NS {
 
 static constexpr double FAM_UNSET = -2.0;
@@ -98,6 +100,14 @@ class FixFAMReference : public Fix {
   // force a rebuild of the list caches at the next ensure_list() (call after changing
   // topology and rebuilding neighbor->*list without a full neighbor build)
   void invalidate_lists();
+  // fix fam/topology replaced the entries of some storage atoms in the kind's topology list
+  // (now neighbor->*list; the result equals what neighbor->build_topology() gives, in its
+  // order): from[n] >= 0 is the index of entry n in the previous list oldlist/nold (its cache
+  // entry is kept), from[n] < 0 marks a new entry stored in slot slot[n] of local atom
+  // owner[n].  The cache follows without a search over all entries; a cache that was not
+  // current for oldlist is rebuilt at the next ensure_list() instead.
+  void patch_list(int kind, int **oldlist, int nold, const int *from, const int *owner,
+                  const int *slot);
   // values of the interaction whose local atom indices are atoms[0..NATOM-1] (list order),
   // or nullptr if no local copy exists (not hot: searches the storage atom's slots)
   double *find_ref(int kind, const int *atoms);
@@ -129,6 +139,7 @@ class FixFAMReference : public Fix {
   int used[NKIND];           // 1: a style reads this kind (cache kept up to date)
   int nmax_fix;              // rows allocated in ref[]/key[]
   int ninit;                 // rows [0, ninit) initialised; the rest on first access (init_rows)
+  std::vector<double *> patchbuf;    // patch_list() work space
 
   void build_list(int kind);
   void init_rows(int n);     // initialise rows [ninit, n) (all values UNSET, keys 0)

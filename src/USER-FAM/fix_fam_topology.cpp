@@ -81,12 +81,17 @@ FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), bondtype_of(nullptr), iswall(nullptr), ycr(nullptr), r0(nullptr),
     ycr_max(0.0), build13(0), build14(0), list(nullptr), ref(nullptr), candcutsq(nullptr),
     checkgroup(-1), checkbit(0), maxhold(0), xhold(nullptr), ownsearch(0), cellsize(0.0),
-    fullrebuild(-1), topology_only(0), maxpartner(0),
+    fullrebuild(-1), topology_only(0), listcheck(0), maxpartner(0),
     npartner(nullptr), partner(nullptr), coord(nullptr), partners_valid(0), nbroken(0),
     nformed(0)
 {
   MPI_Comm_rank(world, &me);
   MPI_Comm_size(world, &nprocs);
+  for (int k = 0; k < 4; k++)
+    for (int b = 0; b < 2; b++) {
+      tlist[k][b] = nullptr;
+      tcap[k][b] = 0;
+    }
 
   if (narg < 4) utils::missing_cmd_args(FLERR, "fix fam/topology", error);
   nevery = utils::inumeric(FLERR, arg[3], false, lmp);
@@ -149,6 +154,8 @@ FixFAMTopology::FixFAMTopology(LAMMPS *lmp, int narg, char **arg) :
       yesno(breakflag);
     } else if (kw == "create") {
       yesno(createflag);
+    } else if (kw == "listcheck") {
+      yesno(listcheck);
     } else if (kw == "fullrebuild") {
       if (iarg + 2 > narg) utils::missing_cmd_args(FLERR, "fix fam/topology fullrebuild", error);
       fullrebuild = utils::logical(FLERR, arg[iarg + 1], false, lmp);
@@ -228,6 +235,8 @@ FixFAMTopology::~FixFAMTopology()
   memory->destroy(npartner);
   memory->destroy(partner);
   memory->destroy(coord);
+  for (int k = 0; k < 4; k++)
+    for (int b = 0; b < 2; b++) memory->destroy(tlist[k][b]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -450,6 +459,7 @@ void FixFAMTopology::post_neighbor()
 {
   build_candidates(false);
   hold_positions();
+  if (partners_valid) recount();    // atoms may have changed rank or index
 }
 
 /* ----------------------------------------------------------------------
@@ -712,18 +722,212 @@ void FixFAMTopology::post_integrate()
   bigint added[3], removed[3];
   regenerate(added, removed, &touched);
   rebuild_special(&touched);
-  recount();
+  recount(&touched);
 
   // topology neighbor lists must be rebuilt before the forces of this step: alone (the
   // pair lists then still hold newly bonded pairs, which the contact search skips, and
   // miss newly unbonded ones, which become candidates here) or with all other lists
 
   if (topology_only) {
-    neighbor->build_topology();
-    ref->invalidate_lists();
+    update_topology_lists(touched);
     add_broken_candidates(events);
   } else
     next_reneighbor = update->ntimestep;
+}
+
+/* ----------------------------------------------------------------------
+   the topology lists after the events of this step, touched = the sorted
+   local atoms whose bonds or configurations may have changed.  LAMMPS's
+   NTopo*::build() emits, for every local atom i in order and every slot m
+   of i, the entry of the mapped closest images (with newton_bond off only
+   if i is the smallest index of the entry): the entries of one storage
+   atom form a block and the blocks come in atom order.  Only the blocks of
+   touched atoms can change (no atom moved to another index: no neighbor
+   build), so they are re-emitted the same way and every other entry is
+   copied: the same lists, in the same order, as build_topology().  Anything
+   unusual (a slot of type <= 0, whose emission depends on LAMMPS's choice
+   of list builder; a missing atom; an unexpected order) falls back to
+   build_topology(), which also reports missing atoms as LAMMPS does.
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::update_topology_lists(const std::vector<int> &touched)
+{
+  int *nptr[4] = {&neighbor->nbondlist, &neighbor->nanglelist, &neighbor->ndihedrallist,
+                  &neighbor->nimproperlist};
+  int ***lptr[4] = {&neighbor->bondlist, &neighbor->anglelist, &neighbor->dihedrallist,
+                    &neighbor->improperlist};
+  const bool active[4] = {force->bond != nullptr, force->angle != nullptr,
+                          force->dihedral != nullptr, force->improper != nullptr};
+
+  const int nlocal = atom->nlocal;
+  if ((int) touchmark.size() < nlocal) touchmark.resize(nlocal, 0);
+  for (int i : touched) touchmark[i] = 1;
+  int nout[4] = {0, 0, 0, 0};
+  bool ok = true;
+  for (int k = 0; k < 4 && ok; k++)
+    if (active[k]) ok = patch_kind(k, touched, *lptr[k], *nptr[k], nout[k]);
+  for (int i : touched) touchmark[i] = 0;
+
+  if (!ok) {
+    neighbor->build_topology();
+    ref->invalidate_lists();
+    return;
+  }
+
+  // point LAMMPS's lists at the patched buffers (patch_kind wrote the one that is not the
+  // source); LAMMPS's next neighbor build points them back at its own storage
+  int **old[4] = {nullptr, nullptr, nullptr, nullptr};
+  int nold[4] = {0, 0, 0, 0};
+  for (int k = 0; k < 4; k++) {
+    if (!active[k]) continue;
+    old[k] = *lptr[k];
+    nold[k] = *nptr[k];
+    *lptr[k] = tlist[k][(tlist[k][0] == old[k] && old[k]) ? 1 : 0];
+    *nptr[k] = nout[k];
+  }
+  for (int k = 1; k < 4; k++)
+    if (active[k])
+      ref->patch_list(k - 1, old[k], nold[k], tfrom[k].data(), towner[k].data(),
+                      tslot[k].data());
+
+  if (!listcheck) return;
+
+  // listcheck: the same lists as LAMMPS's own build, entry by entry, in order
+  int **mine[4];
+  for (int k = 0; k < 4; k++) mine[k] = *lptr[k];
+  neighbor->build_topology();
+  const char *const name[4] = {"bond", "angle", "dihedral", "improper"};
+  for (int k = 0; k < 4; k++) {
+    if (!active[k]) continue;
+    const int width = k == 0 ? 3 : (k == 1 ? 4 : 5);
+    int bad = (*nptr[k] != nout[k]) ? 0 : -1;
+    for (int n = 0; bad < 0 && n < nout[k]; n++)
+      for (int a = 0; a < width; a++)
+        if ((*lptr[k])[n][a] != mine[k][n][a]) bad = n;
+    if (bad >= 0)
+      error->one(FLERR,
+                 "Fix fam/topology listcheck: patched {} list differs from build_topology() at "
+                 "entry {} (lengths {} and {}) on step {}",
+                 name[k], bad, nout[k], *nptr[k], update->ntimestep);
+    *lptr[k] = mine[k];
+    *nptr[k] = nout[k];
+  }
+}
+
+/* ----------------------------------------------------------------------
+   one kind (0 bond, 1 angle, 2 dihedral, 3 improper): src/nsrc with the
+   blocks of the touched atoms re-emitted, into the own buffer that is not
+   src; false if the patch cannot reproduce build_topology() (see above)
+------------------------------------------------------------------------- */
+
+bool FixFAMTopology::patch_kind(int k, const std::vector<int> &touched, int **src, int nsrc,
+                                int &nout)
+{
+  const int width = k == 0 ? 3 : (k == 1 ? 4 : 5);
+  const int na = width - 1;
+  const int b = (tlist[k][0] == src && src) ? 1 : 0;
+  int **&dst = tlist[k][b];
+  int &cap = tcap[k][b];
+  std::vector<int> &from = tfrom[k], &own = towner[k], &slt = tslot[k];
+  from.clear();
+  own.clear();
+  slt.clear();
+  const int nlocal = atom->nlocal;
+  const int newton = force->newton_bond;
+
+  int *num = nullptr, **type = nullptr;
+  tagint **at[4] = {nullptr, nullptr, nullptr, nullptr};
+  if (k == 0) {
+    num = atom->num_bond;
+    type = atom->bond_type;
+    at[0] = atom->bond_atom;
+  } else if (k == 1) {
+    num = atom->num_angle;
+    type = atom->angle_type;
+    at[0] = atom->angle_atom1;
+    at[1] = atom->angle_atom2;
+    at[2] = atom->angle_atom3;
+  } else if (k == 2) {
+    num = atom->num_dihedral;
+    type = atom->dihedral_type;
+    at[0] = atom->dihedral_atom1;
+    at[1] = atom->dihedral_atom2;
+    at[2] = atom->dihedral_atom3;
+    at[3] = atom->dihedral_atom4;
+  } else {
+    num = atom->num_improper;
+    type = atom->improper_type;
+    at[0] = atom->improper_atom1;
+    at[1] = atom->improper_atom2;
+    at[2] = atom->improper_atom3;
+    at[3] = atom->improper_atom4;
+  }
+
+  int n = 0;
+  int row[5];
+  auto push = [&](const int *r, int f, int o, int m) {
+    if (n == cap) {
+      cap = cap + cap / 2 + 64;
+      memory->grow(dst, cap, width, "fam/topology:tlist");
+    }
+    for (int a = 0; a < width; a++) dst[n][a] = r[a];
+    from.push_back(f);
+    own.push_back(o);
+    slt.push_back(m);
+    n++;
+  };
+  // the entries NTopo*::build() emits for local atom i
+  auto emit = [&](int i) -> bool {
+    for (int m = 0; m < num[i]; m++) {
+      if (type[i][m] <= 0) return false;
+      int idx[4];
+      bool lowest = true;
+      const int nmap = k == 0 ? 1 : na;
+      for (int a = 0; a < nmap; a++) {
+        const int j = atom->map(at[a][i][m]);
+        if (j < 0) return false;
+        idx[a] = domain->closest_image(i, j);
+      }
+      if (k == 0) {
+        if (!newton && !(i < idx[0])) continue;
+        row[0] = i;
+        row[1] = idx[0];
+        row[2] = type[i][m];
+      } else {
+        for (int a = 0; a < na; a++) {
+          row[a] = idx[a];
+          if (idx[a] < i) lowest = false;
+        }
+        if (!newton && !lowest) continue;
+        row[na] = type[i][m];
+      }
+      push(row, -1, i, m);
+    }
+    return true;
+  };
+  auto owner_of = [&](const int *r) {
+    if (k == 0) return r[0];
+    if (newton) return r[1];
+    int o = r[0];
+    for (int a = 1; a < na; a++) o = MIN(o, r[a]);
+    return o;
+  };
+
+  size_t t = 0;
+  int prev = -1;
+  for (int e = 0; e < nsrc; e++) {
+    const int o = owner_of(src[e]);
+    if (o < prev || o < 0 || o >= nlocal) return false;
+    prev = o;
+    while (t < touched.size() && touched[t] <= o)
+      if (!emit(touched[t++])) return false;
+    if (touchmark[o]) continue;    // replaced by its re-emitted block
+    push(src[e], e, -1, -1);
+  }
+  while (t < touched.size())
+    if (!emit(touched[t++])) return false;
+  nout = n;
+  return true;
 }
 
 /* ----------------------------------------------------------------------
@@ -1260,30 +1464,37 @@ void FixFAMTopology::rebuild_special(const std::vector<int> *only)
    global counts (atom->nbonds etc.), output vector, coordination numbers
 ------------------------------------------------------------------------- */
 
-void FixFAMTopology::recount()
+void FixFAMTopology::recount(const std::vector<int> *only)
 {
   const int nlocal = atom->nlocal;
   tagint *tag = atom->tag;
   int *type = atom->type;
-  bigint loc[6] = {0, 0, 0, 0, 0, 0}, tot[6];
-  for (int i = 0; i < nlocal; i++) {
-    loc[0] += atom->num_bond[i];
-    loc[1] += atom->num_angle[i];
-    loc[2] += atom->num_dihedral[i];
-    loc[3] += atom->num_improper[i];
+  if (!only) {
+    contrib.assign(nlocal, {0, 0, 0, 0, 0, 0});
+    for (bigint &v : locsum) v = 0;
+  }
+  const int nloop = only ? static_cast<int>(only->size()) : nlocal;
+  for (int ii = 0; ii < nloop; ii++) {
+    const int i = only ? (*only)[ii] : ii;
+    std::array<bigint, 6> &c = contrib[i];
+    for (int k = 0; k < 6; k++) locsum[k] -= c[k];
+    c = {atom->num_bond[i], atom->num_angle[i], atom->num_dihedral[i], atom->num_improper[i],
+         0, 0};
     int nagg = 0;
     const bool wi = iswall[type[i]];
     for (int k = 0; k < npartner[i]; k++) {
       const bool wj = is_wall_tag(partner[i][k]);
       if (!wi && !wj) nagg++;
       if (tag[i] < partner[i][k]) {
-        if (!wi && !wj) loc[4]++;
-        else if (wi != wj) loc[5]++;
+        if (!wi && !wj) c[4]++;
+        else if (wi != wj) c[5]++;
       }
     }
     coord[i] = nagg;
+    for (int k = 0; k < 6; k++) locsum[k] += c[k];
   }
-  MPI_Allreduce(loc, tot, 6, MPI_LMP_BIGINT, MPI_SUM, world);
+  bigint tot[6];
+  MPI_Allreduce(locsum, tot, 6, MPI_LMP_BIGINT, MPI_SUM, world);
   if (!force->newton_bond) {
     tot[0] /= 2;
     tot[1] /= 3;

@@ -115,6 +115,17 @@ class FixFAMTopology : public Fix {
   int topology_only;       // what init() decided
   void add_broken_candidates(const std::vector<std::array<tagint, 4>> &events);
 
+  // after events (topology lists only): the bond/angle/dihedral/improper lists are patched
+  // for the touched atoms (their entries replaced, the rest copied in order), which gives
+  // exactly what neighbor->build_topology() gives without its per-atom map/image work
+  int listcheck;                   // keyword: compare every patch with build_topology()
+  int **tlist[4][2];               // own list storage per kind, two buffers (ping-pong)
+  int tcap[4][2];
+  std::vector<int> tfrom[4], towner[4], tslot[4];    // per new entry: origin (see patch_list)
+  std::vector<char> touchmark;
+  void update_topology_lists(const std::vector<int> &touched);
+  bool patch_kind(int kind, const std::vector<int> &touched, int **src, int nsrc, int &nout);
+
   // per-atom state
   int maxpartner;        // capacity of partner lists (atom->maxspecial)
   int *npartner;         // # of bond partners
@@ -151,7 +162,12 @@ class FixFAMTopology : public Fix {
   void regenerate(bigint *nadded, bigint *nremoved, const std::vector<int> *only = nullptr);
   void rebuild_special(const std::vector<int> *only = nullptr);
   void affected_atoms(const std::vector<std::array<tagint, 4>> &events, std::vector<int> &out);
-  void recount();
+  // counts of bonds, configurations and aggregate/wall bonds (output 3-8) and coord[]:
+  // all local atoms (setup, every neighbor build: atoms may have moved between ranks or
+  // indices) or only the given ones (after events: the others did not change)
+  void recount(const std::vector<int> *only = nullptr);
+  std::vector<std::array<bigint, 6>> contrib;    // per local atom, valid until the next build
+  bigint locsum[6];                               // this rank's sum of contrib
   void set_reference(int kind, int i, int m, const Conf &);
 };
 
