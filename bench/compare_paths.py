@@ -4,8 +4,9 @@ Compares two result stores of the same impacts (same cases, velocities, aggregat
 orientation seeds) run with different deck settings, e.g. the default time step against a
 larger one (`"deck": {"omega_dt": 0.5}`).  Impacts are paired by (case, U, aggregate,
 orientation seed).  Per (case, U) and pooled over all velocities of a case it reports, for
-zeta/zeta_0, <R_g>/<R_g0>-style fragment R_g ratio, fragment count and the fragmented
-share: the mean of each run, the mean paired difference and its standard error, and
+zeta/zeta_0, <R_g>/<R_g0>-style fragment R_g ratio, fragment count and the fragmented and
+unchanged shares (and, outside "max abs z", the wall-bond and formed-bond counts): the mean
+of each run, the mean paired difference and its standard error, and
 z = difference / standard error.  Chaotic impacts decorrelate individual outcomes, so the
 paired differences are noise of the size of the outcome spread; a systematic effect shows
 as |z| well above 2 in the pooled rows.  CPU time per impact is reported too.
@@ -23,12 +24,15 @@ from collections import defaultdict
 from common import md_table, write_section
 
 OBS = (("zeta_ratio", "zeta/zeta0"), ("rg_ratio", "Rg/Rg0"), ("n_fragments", "fragments"),
-       ("fragmented", "P(fragmented)"))
+       ("fragmented", "P(fragmented)"), ("unchanged", "P(unchanged)"))
+#: reported beside the observables, not part of "max abs z": the aggregate-wall bond count
+#: and the aggregate-aggregate bonds formed (late contacts of a creeping deposit change them)
+EXTRA = (("n_wall_bonds", "wall bonds"), ("bonds_formed", "agg bonds formed"))
 
 
 def _value(row: dict, key: str) -> float:
-    if key == "fragmented":
-        return 1.0 if row["regime"] == "fragmented" else 0.0
+    if key in ("fragmented", "unchanged"):
+        return 1.0 if row["regime"] == key else 0.0
     return float(row[key])
 
 
@@ -67,10 +71,11 @@ def compare(path_a: str, path_b: str) -> tuple[list[list], list[list], dict]:
                                                                  else g[0][1])):
         line = [case, U, len(pairs)]
         worst = 0.0
-        for key, _name in OBS:
+        for key, _name in OBS + EXTRA:
             ma, mb, md, se = _stats(pairs, key)
             z = md / se if se and se > 0 else 0.0
-            worst = max(worst, abs(z))
+            if (key, _name) in OBS:
+                worst = max(worst, abs(z))
             line += [f"{ma:.3f}", f"{mb:.3f}", f"{md:+.3f} ± {se:.3f}"]
         ta = sum(x["run_time"] for x, _ in pairs) / len(pairs)
         tb = sum(y["run_time"] for _, y in pairs) / len(pairs)
@@ -92,9 +97,9 @@ def main() -> None:
     args = ap.parse_args()
     rows, pooled, _ = compare(args.a, args.b)
     head = ["case", "U m/s", "pairs"]
-    for _key, name in OBS:
+    for _key, name in OBS + EXTRA:
         head += [f"{name} {args.label_a}", f"{name} {args.label_b}", f"{name} diff ± se"]
-    head += ["max abs z", f"s/impact {args.label_a}", f"s/impact {args.label_b}", "speed-up"]
+    head += ["max abs z (observables)", f"s/impact {args.label_a}", f"s/impact {args.label_b}", "speed-up"]
     text = (args.intro + "\n\nPooled over the velocities of each case:\n\n"
             + md_table(head, pooled) + "\n\nPer velocity:\n\n" + md_table(head, rows) + "\n")
     print(text)
