@@ -8,7 +8,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+# one BLAS/OpenMP thread per process, set before numpy is imported: a campaign runs one
+# process per core (mpirun -np K) and OpenBLAS's idle threads spinning beside LAMMPS took
+# ~3 % of each core (perf of the campaign driver); nothing in fam needs threaded BLAS
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 # sub-command -> module that registers it
 COMMANDS = {
