@@ -202,6 +202,36 @@ def test_driver_results_do_not_depend_on_history(tiny):
 
 
 @needs_deck
+def test_initial_state_from_the_instance_equals_initial_data(tiny):
+    """The driver takes the initial aggregate from the deck's fix fam_x0 / variable
+    fam_box0 instead of parsing initial.data: the observables are exactly those computed
+    from the file; a deck without them (a user's own) falls back to the file, same rows."""
+    from fam.analysis import analyze_state, state_from_datafile, state_from_lammps
+    from fam.campaign.driver import DECK, ImpactRunner
+
+    tasks = CampaignConfig.load(tiny["config"]).tasks()
+    plain = tiny["base"] / "deck_without_x0.in"
+    text = DECK.read_text()
+    assert "fix             fam_x0 agg store/state 0 x y z\n" in text
+    plain.write_text(text.replace("fix             fam_x0 agg store/state 0 x y z\n", ""))
+    rows = {}
+    for name, deck in (("x0", DECK), ("file", plain)):
+        runner = ImpactRunner(tiny["base"] / f"init_{name}", deck=deck, keep=True)
+        try:
+            t = tasks[-1]
+            row = runner.run(t)
+            if name == "x0":
+                from_file = analyze_state(state_from_lammps(runner.lmp), state_from_datafile(
+                    runner.workdir / t.key / "initial.data", "fam"))
+                obs = {k: v for k, v in row["observables"].items() if k != "summary"}
+                assert obs == from_file
+            rows[name] = json.loads(json.dumps(row["observables"]))
+        finally:
+            runner.close()
+    assert rows["x0"] == rows["file"]
+
+
+@needs_deck
 def test_sigkill_at_random_moments_then_resume(tiny):
     db = tiny["base"] / "killed.sqlite"
     rng = random.Random(1234)
