@@ -136,6 +136,9 @@ def main() -> None:
                     help="further deck variables only for U <= --slow-max (the velocity_deck "
                          "of a campaign config)")
     ap.add_argument("--slow-max", type=float, default=10.0)
+    ap.add_argument("--config", help="take the deck variables per (case, U) from this campaign "
+                    "config (deck, case_deck, velocity_deck; e.g. inputs/campaigns/paper.json) "
+                    "instead of --deck/--deck-slow")
     ap.add_argument("--section", default="impact", help="docs/benchmarks.md section to write")
     ap.add_argument("--orient", type=int, default=1, help="orientation seeds per point")
     ap.add_argument("--split", action="store_true", help="also the timing-section split "
@@ -179,6 +182,11 @@ def main() -> None:
     runner = ImpactRunner(work)
     deck = dict(kv.split("=", 1) for kv in a.deck)
     deck_slow = dict(kv.split("=", 1) for kv in a.deck_slow)
+    cfg = None
+    if a.config:
+        from fam.campaign.config import CampaignConfig
+
+        cfg = CampaignConfig.load(a.config)
     rows, per_case, per_case_cpu = [], {}, {}
     for case in a.cases:
         for U in a.speeds:
@@ -186,7 +194,8 @@ def main() -> None:
             for s in range(a.orient):
                 task = Task(index=0, key=f"c{case}_u{U:g}_s{s}", case=case, U=U,
                             agg=str(AGG[case]), agg_index=0, orientation=s, seed=s + 1,
-                            deck={**deck, **(deck_slow if U <= a.slow_max else {})})
+                            deck=(cfg.deck_for(case, U) if cfg is not None else
+                                  {**deck, **(deck_slow if U <= a.slow_max else {})}))
                 t, c = time.perf_counter(), time.process_time()
                 row = runner.run(task)
                 walls.append(time.perf_counter() - t)
@@ -249,12 +258,15 @@ def main() -> None:
         opts += " --deck " + " ".join(a.deck)
     if deck_slow:
         opts += " --deck-slow " + " ".join(a.deck_slow) + f" --slow-max {a.slow_max:g}"
+    if cfg is not None:
+        opts += f" --config {a.config}"
     if a.section != "impact":
         opts += f" --section {a.section}"
     title = "## 2. Impact throughput" if a.section == "impact" else "### Impact throughput"
     text = (f"{title} (40-particle aggregates, Python driver"
             f"{', deck ' + ', '.join(a.deck) if deck else ''}"
-            f"{'; for U <= %g m/s also ' % a.slow_max + ', '.join(a.deck_slow) if deck_slow else ''})\n\n"
+            f"{'; for U <= %g m/s also ' % a.slow_max + ', '.join(a.deck_slow) if deck_slow else ''}"
+            f"{', deck settings of ' + a.config if cfg is not None else ''})\n\n"
             f"Machine: {mach}.\n\nCommand: `python bench/bench_impact.py"
             f"{opts}` (fam.campaign.driver.ImpactRunner, one "
             f"in-process LAMMPS instance, `clear` between impacts; wall time includes deck "
