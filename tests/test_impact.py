@@ -229,6 +229,8 @@ def _two_particles(path: Path, bond_types: int):
     ({"mts": 0}, "mts must be an integer >= 1"),
     ({"mts": 2.5}, "mts must be an integer >= 1"),
     ({"chunk_setup": "maybe"}, "chunk_setup must be yes or no"),
+    ({"ufloor": -1}, "ufloor must be >= 0"),
+    ({"timers": "sometimes"}, "timers must be off, loop, normal or full"),
 ])
 def test_bad_input(workdir, bad, message):
     bad = dict(bad)
@@ -383,6 +385,23 @@ def test_omega_dt_scales_the_stable_step(workdir):
     for w in (0.2, 0.5):
         _, _, s = impact(workdir, U=50, omega_dt=w, tmax=0.3)
         assert s["dt"] == pytest.approx(p.nano()["dt_stable"] * w / 0.2, rel=1e-12)
+
+
+@needs_plugin
+def test_ufloor_ends_a_slow_impact_earlier_and_only_below_the_floor(workdir):
+    """ufloor F: an impact slower than F uses the end-test thresholds of F (so it settles
+    sooner, summary end_test_U = F); an impact at U >= F is the same impact as without it."""
+    agg = ROOT / "inputs/aggregates/dp5_df2.2/agg_00.data"     # case 1: 5 nm, short runs
+    _, _, slow0 = impact(workdir, case=1, agg=agg, U=0.5)
+    _, _, slow2 = impact(workdir, case=1, agg=agg, U=0.5, ufloor=2)
+    assert slow0["end_test_U"] == 0.5 and slow2["end_test_U"] == 2
+    assert slow0["settled"] == 1 and slow2["settled"] == 1
+    assert slow2["steps"] < 0.8 * slow0["steps"]
+    _, _, fast0 = impact(workdir, case=1, agg=agg, U=5)
+    _, _, fast2 = impact(workdir, case=1, agg=agg, U=5, ufloor=2)
+    for key in ("steps", "bonds_broken", "bonds_formed", "n_fragments", "settled",
+                "dissipated"):
+        assert fast0[key] == fast2[key], key
 
 
 @needs_plugin
