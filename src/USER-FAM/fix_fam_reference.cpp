@@ -178,7 +178,6 @@ void FixFAMReference::patch_list(int kind, int **oldlist, int nold, const int *f
   int nlist, **list;
   list_info(kind, nlist, list);
   const int na = NATOM[kind];
-  const int nv = NVAL[kind];
   tagint *tag = atom->tag;
   patchbuf.resize(nlist);
   for (int n = 0; n < nlist; n++) {
@@ -187,27 +186,11 @@ void FixFAMReference::patch_list(int kind, int **oldlist, int nold, const int *f
       continue;
     }
     // a new entry: the same bookkeeping as build_list() for its slot
-    const int i = owner[n], m = slot[n];
-    if (i >= ninit) init_rows(i + 1);
     tagint tags[4];
     for (int a = 0; a < na; a++) tags[a] = tag[list[n][a]];
-    bigint &kk = key[kind][i][m];
-    double *r = &ref[kind][i][m * nv];
-    const bigint want = tag_key(tags, na);
-    if (kk != want) {
-      if (kk != 0) {
-        nlost++;
-        for (int v = 0; v < nv; v++) r[v] = FAM_UNSET;
-      }
-      kk = want;
-    }
-    patchbuf[n] = r;
+    patchbuf[n] = entry_ref(kind, owner[n], slot[n], tags);
   }
-  if (nlist > maxlist[kind]) {
-    maxlist[kind] = nlist + nlist / 4 + 16;
-    listref[kind] = (double **) memory->srealloc(listref[kind], sizeof(double *) * maxlist[kind],
-                                                 "fam/reference:listref");
-  }
+  grow_listref(kind, nlist);
   std::copy(patchbuf.begin(), patchbuf.end(), listref[kind]);
   list_ncalls[kind] = neighbor->ncalls;
   listptr_seen[kind] = list;
@@ -617,6 +600,33 @@ void FixFAMReference::check_width()
   }
 }
 
+/* ---------------------------------------------------------------------- */
+
+double *FixFAMReference::entry_ref(int kind, int i, int m, const tagint *tags)
+{
+  const int nv = NVAL[kind];
+  if (i >= ninit) init_rows(i + 1);
+  bigint &kk = key[kind][i][m];
+  double *r = &ref[kind][i][m * nv];
+  const bigint want = tag_key(tags, NATOM[kind]);
+  if (kk != want) {
+    if (kk != 0) {
+      nlost++;
+      for (int v = 0; v < nv; v++) r[v] = FAM_UNSET;
+    }
+    kk = want;
+  }
+  return r;
+}
+
+void FixFAMReference::grow_listref(int kind, int nlist)
+{
+  if (nlist <= maxlist[kind]) return;
+  maxlist[kind] = nlist + nlist / 4 + 16;
+  listref[kind] = (double **) memory->srealloc(listref[kind], sizeof(double *) * maxlist[kind],
+                                               "fam/reference:listref");
+}
+
 /* ----------------------------------------------------------------------
    cache: listref[kind][n] -> values of entry n of the neighbor topology list.
    Storage atom: newton_bond on -> the 2nd atom (list[n][1]); off -> the lowest
@@ -630,16 +640,11 @@ void FixFAMReference::build_list(int kind)
   int nlist, **list;
   list_info(kind, nlist, list);
   const int na = NATOM[kind];
-  const int nv = NVAL[kind];
   const int nlocal = atom->nlocal;
   const int newton_bond = force->newton_bond;
   tagint *tag = atom->tag;
 
-  if (nlist > maxlist[kind]) {
-    maxlist[kind] = nlist + nlist / 4 + 16;
-    listref[kind] = (double **) memory->srealloc(listref[kind], sizeof(double *) * maxlist[kind],
-                                                 "fam/reference:listref");
-  }
+  grow_listref(kind, nlist);
 
   tagint tags[4];
   int last_owner = -1, last_m = -1;
@@ -663,18 +668,7 @@ void FixFAMReference::build_list(int kind)
                  "Fix FAM/REFERENCE: {} entry {} (atom IDs {} {} {}) has no storage slot on its "
                  "owning atom (unsupported topology layout)",
                  KINDNAME[kind], n, tags[0], tags[1], tags[2]);
-    if (owner >= ninit) init_rows(owner + 1);
-    bigint &kk = key[kind][owner][m];
-    double *r = &ref[kind][owner][m * nv];
-    const bigint want = tag_key(tags, na);
-    if (kk != want) {
-      if (kk != 0) {
-        nlost++;
-        for (int v = 0; v < nv; v++) r[v] = FAM_UNSET;
-      }
-      kk = want;
-    }
-    listref[kind][n] = r;
+    listref[kind][n] = entry_ref(kind, owner, m, tags);
   }
 
   list_ncalls[kind] = neighbor->ncalls;

@@ -112,6 +112,10 @@ class FixFAMReference : public Fix {
   // or nullptr if no local copy exists (not hot: searches the storage atom's slots)
   double *find_ref(int kind, const int *atoms);
 
+  // the per-atom topology arrays of a kind (num_*, *_type, *_atom1..4; atoms[3] = nullptr
+  // for angles)
+  void topo_arrays(int kind, int *&num, int **&type, tagint ***atoms);
+
   // --- Fix per-atom storage hooks ---------------------------------------------
   double memory_usage() override;
   void grow_arrays(int) override;
@@ -142,11 +146,14 @@ class FixFAMReference : public Fix {
   std::vector<double *> patchbuf;    // patch_list() work space
 
   void build_list(int kind);
+  // values of slot m of local atom i for a list entry with these tags: rows initialised on
+  // first use, a stale key (changed by a command that does not know FAM) counted and reset
+  double *entry_ref(int kind, int i, int m, const tagint *tags);
+  void grow_listref(int kind, int nlist);
   void init_rows(int n);     // initialise rows [ninit, n) (all values UNSET, keys 0)
   void clear_row(int i);
   static bigint tag_key(const tagint *tags, int na);
   void check_width();
-  void topo_arrays(int kind, int *&num, int **&type, tagint ***atoms);
   int find_slot(int kind, int i, const tagint *tags, int start = 0);
   void list_info(int kind, int &nlist, int **&list);
 };

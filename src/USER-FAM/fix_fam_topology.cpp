@@ -538,10 +538,7 @@ void FixFAMTopology::build_candidates(bool setup)
   }
   if (!list) return;
   neighbor->build_one(list);
-  double **x = atom->x;
-  int *mask = atom->mask;
   int *type = atom->type;
-  tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const int inum = list->inum;
   int *ilist = list->ilist;
@@ -550,21 +547,25 @@ void FixFAMTopology::build_candidates(bool setup)
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     if (i >= nlocal) continue;
-    const int itype = type[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const bool gi = mask[i] & groupbit;
     const int *jlist = firstneigh[i];
-    const double *cut = candcutsq[itype];
     for (int jj = 0; jj < numneigh[i]; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      const int jtype = type[j];
-      const double dx = xi - x[j][0], dy = yi - x[j][1], dz = zi - x[j][2];
-      if (dx * dx + dy * dy + dz * dz > cut[jtype]) continue;    // also: no bond type
-      if (!contact_allowed(itype, jtype, gi, mask[j] & groupbit)) continue;
-      if (tag[i] == tag[j]) continue;
-      candidates.push_back({i, j, bondtype_of[itype][jtype]});
+      if (!candidate_pair(i, j)) continue;
+      candidates.push_back({i, j, bondtype_of[type[i]][type[j]]});
     }
   }
+}
+
+bool FixFAMTopology::candidate_pair(int i, int j) const
+{
+  double **x = atom->x;
+  const int *type = atom->type, *mask = atom->mask;
+  const tagint *tag = atom->tag;
+  const int itype = type[i], jtype = type[j];
+  const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+  if (dx * dx + dy * dy + dz * dz > candcutsq[itype][jtype]) return false;    // also: no type
+  if (!contact_allowed(itype, jtype, mask[i] & groupbit, mask[j] & groupbit)) return false;
+  return tag[i] != tag[j];
 }
 
 /* ----------------------------------------------------------------------
@@ -632,11 +633,7 @@ void FixFAMTopology::search_cells(bool all_local)
   if (!all_local && checkgroup == atom->firstgroup) nlast = atom->nfirst;
   for (int i = 0; i < nlast; i++) {
     if (!all_local && !(mask[i] & checkbit)) continue;
-    const int itype = type[i];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
-    const bool gi = mask[i] & groupbit;
-    const double *cut = candcutsq[itype];
-    const long long cx = cell(xi), cy = cell(yi), cz = cell(zi);
+    const long long cx = cell(x[i][0]), cy = cell(x[i][1]), cz = cell(x[i][2]);
     int seen[27], nseen = 0;
     for (int dx = -1; dx <= 1; dx++)
       for (int dy = -1; dy <= 1; dy++)
@@ -650,18 +647,11 @@ void FixFAMTopology::search_cells(bool all_local)
             const int j = cellatoms[p].second;
             if (j == i) continue;
             if (j < nlocal && (all_local || (mask[j] & checkbit)) && tag[j] < tag[i]) continue;
-            const int jtype = type[j];
-            const double ddx = xi - x[j][0], ddy = yi - x[j][1], ddz = zi - x[j][2];
-            if (ddx * ddx + ddy * ddy + ddz * ddz > cut[jtype]) continue;    // also: no bond type
-            if (!contact_allowed(itype, jtype, gi, mask[j] & groupbit)) continue;
-            if (tag[i] == tag[j]) continue;
+            if (!candidate_pair(i, j)) continue;
             // bonded pairs are no candidates (as in the pair lists, where 1-2 pairs have
             // weight 0); a pair whose bond breaks is added by add_broken_candidates()
-            bool bonded = false;
-            for (int k = 0; k < npartner[i]; k++)
-              if (partner[i][k] == tag[j]) bonded = true;
-            if (bonded) continue;
-            candidates.push_back({i, j, bondtype_of[itype][jtype]});
+            if (bonded_to(i, tag[j])) continue;
+            candidates.push_back({i, j, bondtype_of[type[i]][type[j]]});
           }
         }
   }
@@ -841,27 +831,8 @@ bool FixFAMTopology::patch_kind(int k, const std::vector<int> &touched, int **sr
     num = atom->num_bond;
     type = atom->bond_type;
     at[0] = atom->bond_atom;
-  } else if (k == 1) {
-    num = atom->num_angle;
-    type = atom->angle_type;
-    at[0] = atom->angle_atom1;
-    at[1] = atom->angle_atom2;
-    at[2] = atom->angle_atom3;
-  } else if (k == 2) {
-    num = atom->num_dihedral;
-    type = atom->dihedral_type;
-    at[0] = atom->dihedral_atom1;
-    at[1] = atom->dihedral_atom2;
-    at[2] = atom->dihedral_atom3;
-    at[3] = atom->dihedral_atom4;
-  } else {
-    num = atom->num_improper;
-    type = atom->improper_type;
-    at[0] = atom->improper_atom1;
-    at[1] = atom->improper_atom2;
-    at[2] = atom->improper_atom3;
-    at[3] = atom->improper_atom4;
-  }
+  } else
+    ref->topo_arrays(k - 1, num, type, at);    // angle, dihedral, improper
 
   int n = 0;
   int row[5];
@@ -997,10 +968,7 @@ void FixFAMTopology::find_events(std::vector<tagint> &ev)
       const int i = c[0], j = c[1], bt = c[2];
       const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
       if (dx * dx + dy * dy + dz * dz > r0[bt] * r0[bt]) continue;
-      bool bonded = false;
-      for (int k = 0; k < npartner[i]; k++)
-        if (partner[i][k] == tag[j]) bonded = true;
-      if (bonded) continue;
+      if (bonded_to(i, tag[j])) continue;
       tagint a = tag[i], b = tag[j];
       canon_angle(a, b);
       ev.insert(ev.end(), {EV_CREATE, a, b, bt});

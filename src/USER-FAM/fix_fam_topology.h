@@ -152,6 +152,16 @@ class FixFAMTopology : public Fix {
   {
     return (gi && gj) || (gi && iswall[jtype]) || (gj && iswall[itype]);
   }
+  // i and j (local i) are within r0 + skin of a bond type they may form by contact, and
+  // not two images of one atom (the test of both contact searches)
+  bool candidate_pair(int i, int j) const;
+  // tag t is a bond partner of local atom i
+  bool bonded_to(int i, tagint t) const
+  {
+    for (int k = 0; k < npartner[i]; k++)
+      if (partner[i][k] == t) return true;
+    return false;
+  }
   void find_events(std::vector<tagint> &);
   void apply_break(tagint, tagint);
   void apply_create(tagint, tagint, int);
