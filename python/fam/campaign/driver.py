@@ -148,7 +148,7 @@ class ImpactRunner:
         except Exception as exc:
             self.close()
             raise RuntimeError(f"impact {task.key} failed: {exc}") from exc
-        initial = self._initial_state(lmp, task, out)
+        initial = self._initial_state(lmp, task, out, final)
         obs = analyze_state(final, initial)
         summary_file = out / "summary.json"
         if summary_file.is_file():
@@ -160,31 +160,29 @@ class ImpactRunner:
             shutil.rmtree(out, ignore_errors=True)
         return self._row(task, obs, topo, run_time)
 
-    def _initial_state(self, lmp, task: Task, out: Path):
+    def _initial_state(self, lmp, task: Task, out: Path, final: State):
         """The initial state as ``out/initial.data`` holds it, without parsing that file.
 
         The deck keeps the aggregate's positions at the moment it writes initial.data (fix
         ``fam_x0``, store/state) and the box (variable ``fam_box0``, full precision); the
-        bonds are those of the aggregate file (the deck changes none before it writes).  The
-        analysis sees the same numbers as from the file (tests/test_campaign.py); a deck
-        without these falls back to reading initial.data.
+        bonds are those of the aggregate file (the deck changes none before it writes); IDs,
+        types and molecules are those of ``final``, gathered from the same instance in the
+        same (ID) order.  The analysis sees the same numbers as from the file
+        (tests/test_campaign.py); a deck without these falls back to reading initial.data.
         """
+        n = int(lmp.get_natoms())
         try:
-            if "fam_x0" not in lmp.available_ids("fix"):
+            if n == 0 or len(final.ids) != n or "fam_x0" not in lmp.available_ids("fix"):
                 raise KeyError("fam_x0")
             box = [float(v) for v in str(lmp.extract_variable("fam_box0")).split()]
             if len(box) != 6:
                 raise ValueError("fam_box0")
         except Exception:  # noqa: BLE001
             return state_from_datafile(out / "initial.data", "fam")
-        n = int(lmp.get_natoms())
-        ids = np.ctypeslib.as_array(lmp.gather_atoms("id", 0, 1)).astype(np.int64).copy()
-        types = np.ctypeslib.as_array(lmp.gather_atoms("type", 0, 1)).astype(np.int64).copy()
-        mol = np.ctypeslib.as_array(lmp.gather_atoms("molecule", 0, 1)).astype(np.int64).copy()
         x0 = np.ctypeslib.as_array(lmp.gather("f_fam_x0", 1, 3)).reshape(n, 3).copy()
         L = np.array([box[1] - box[0], box[3] - box[2], box[5] - box[4]])
-        return State(ids=ids, types=types, mol=mol, x=x0, v=None, bonds=self._agg_bonds(task.agg),
-                     box_lengths=L, periodic=(True, True, True))
+        return State(ids=final.ids, types=final.types, mol=final.mol, x=x0, v=None,
+                     bonds=self._agg_bonds(task.agg), box_lengths=L, periodic=(True, True, True))
 
     def _agg_bonds(self, path: str) -> np.ndarray:
         """Bonds (type, a, b) of an aggregate file, cached by path and modification time."""
