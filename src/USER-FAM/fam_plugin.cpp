@@ -13,6 +13,7 @@
 #include "dihedral_fam.h"
 #include "fix_fam_damping.h"
 #include "fix_fam_reference.h"
+#include "fix_fam_timestep.h"
 #include "fix_fam_topology.h"
 #include "improper_fam.h"
 
@@ -36,6 +37,10 @@ void *fix_topology_creator(void *lmp, int argc, char **argv)
 void *fix_damping_creator(void *lmp, int argc, char **argv)
 {
   return new FixFAMDamping(static_cast<LAMMPS *>(lmp), argc, argv);
+}
+void *fix_timestep_creator(void *lmp, int argc, char **argv)
+{
+  return new FixFAMTimestep(static_cast<LAMMPS *>(lmp), argc, argv);
 }
 
 void register_one(lammpsplugin_regfunc reg, void *lmp, void *handle, const char *style,
@@ -76,4 +81,7 @@ extern "C" void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
                &fix_topology_creator);
   register_one(reg, lmp, handle, "fix", "fam/damping", "FAM pairwise damping (Eq. 10, 27, 29)",
                nullptr, &fix_damping_creator);
+  register_one(reg, lmp, handle, "fix", "fam/timestep",
+               "FAM time step from the Gershgorin bound of the actual bond network", nullptr,
+               &fix_timestep_creator);
 }

@@ -50,6 +50,9 @@ class FixFAMTopology : public Fix {
   void post_neighbor() override;
   void post_integrate() override;
   double compute_vector(int) override;
+  // bonds broken + formed so far (global: the same on every rank); fix fam/timestep
+  // re-evaluates its bound when this changes
+  bigint event_count() const { return nbroken + nformed; }
 
   int pack_forward_comm(int, int *, double *, int, int *) override;
   void unpack_forward_comm(int, int, double *) override;
