@@ -231,6 +231,10 @@ def _two_particles(path: Path, bond_types: int):
     ({"chunk_setup": "maybe"}, "chunk_setup must be yes or no"),
     ({"ufloor": -1}, "ufloor must be >= 0"),
     ({"timers": "sometimes"}, "timers must be off, loop, normal or full"),
+    ({"step_bound": "best"}, "step_bound must be worst or network"),
+    ({"step_bound": "network", "dt": 0.0005}, "leave dt at 0"),
+    ({"mts_torsion": -1}, "mts_torsion must be an integer >= 0"),
+    ({"mts_torsion": 2.5}, "mts_torsion must be an integer >= 0"),
 ])
 def test_bad_input(workdir, bad, message):
     bad = dict(bad)
@@ -334,6 +338,7 @@ PLAIN_SETTINGS = [   # the deck's speed settings -> LAMMPS's plain equivalents
     ("fix             topo all fam/topology 1 neighcheck agg\n",
      "fix             topo all fam/topology 1 fullrebuild yes\n"),
     ("pair_style      none\n", ""),    # own contact search -> pair zero's lists
+    ("neigh_modify    include agg\n", ""),    # forces cleared over the aggregate only
 ]
 
 
@@ -416,3 +421,29 @@ def test_chunk_setup_no_sets_up_once(workdir):
     assert n_no < n_yes and n_yes - n_no >= 10, (n_yes, n_no)
     for key in ("steps", "bonds_broken", "bonds_formed", "n_fragments", "settled"):
         assert s_yes[key] == s_no[key], key
+
+
+@needs_plugin
+def test_step_bound_network_lengthens_the_step_from_the_bonds(workdir):
+    """step_bound network: fix fam/timestep sets omega_b dt = omega_dt for the bonds that are
+    there (1.5-2.5x the worst-case step of the deck for a deposit) and lowers it as wall
+    bonds form; step_bound worst keeps the fixed step."""
+    p = P.case_params(10)
+    _, _, worst = impact(workdir, U=10, tmax=3, omega_dt=0.5)
+    _, _, net = impact(workdir, U=10, tmax=3, omega_dt=0.5, step_bound="network")
+    dt_worst = p.nano()["dt_stable"] * 0.5 / 0.2
+    assert worst["step_bound_network"] == 0
+    assert worst["dt"] == worst["dt_min"] == worst["dt_max"] == pytest.approx(dt_worst)
+    assert net["step_bound_network"] == 1
+    assert 1.5 * dt_worst < net["dt_min"] < net["dt_max"] < 3.0 * dt_worst
+    assert net["bonds_formed"] > 0              # the step followed topology events
+    assert net["steps"] < 0.75 * worst["steps"]
+    assert net["t_simulated"] == pytest.approx(worst["t_simulated"], abs=2 * net["t_window"])
+
+
+@needs_plugin
+def test_mts_torsion_sets_the_torsion_and_inversion_interval(workdir):
+    _, _, s = impact(workdir, U=10, tmax=1, mts=4, mts_torsion=16)
+    assert (s["mts"], s["mts_torsion"]) == (4, 16)
+    _, _, s = impact(workdir, U=10, tmax=1, mts=4)
+    assert (s["mts"], s["mts_torsion"]) == (4, 4)
