@@ -86,6 +86,60 @@ def test_damping_forces_match_reference(new_lammps, tmp_path, newton, periodic):
     assert np.all(fd[n:] == 0.0)
 
 
+
+@pytest.mark.parametrize("newton", ["on", "off"])
+def test_ubevery_applies_the_urey_bradley_damping_as_an_impulse(new_lammps, tmp_path, newton):
+    """ubevery K: the Urey-Bradley damping acts on multiples of K with weight K and not in
+    between; bond and wall-bond damping act on every step; ubevery 1 is the plain fix."""
+    rng = np.random.default_rng(9)
+    xa, bonds = tu.random_aggregate(10, seed=9)
+    low = int(np.argmin(xa[:, 2]))
+    x = np.vstack([xa, xa[low] - np.array([0.0, 0.0, tu.R0_WALL])])
+    n = len(xa)
+    bonds = sorted(bonds + [(low + 1, n + 1)])
+    types = np.array([1] * n + [2])
+    v = rng.normal(scale=5.0, size=x.shape)
+    v[n:] = 0.0
+    f = tmp_path / "d.data"
+    tu.make_data(f, x, bonds, types, velocities=v, with_configs=True)
+    f_pp, f_ub, f_ps = 7.0, 1.3, 11.0
+    conf = famtopo.configurations(bonds)
+    ub = np.array(famtopo.urey_bradley_pairs(famtopo.adjacency(conf["bonds"]))) - 1
+    b = np.array(conf["bonds"]) - 1
+
+    def expect(w):
+        return famref.damping_forces(v, b, types == 2, f_pp, f_ps, ub_pairs=ub, f_ub=w * f_ub)
+
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f, newton_bond=newton, coeffs=SEMI_STIFF))
+    got = {}
+    for K in (1, 3):
+        for step in (0, 1, 2, 3, 6):
+            lmp.command("unfix damp" if got else "variable dummy equal 0")
+            lmp.command(f"reset_timestep {step}")
+            lmp.command("run 0")
+            f0 = lmp_forces(lmp)
+            lmp.command(f"fix damp all fam/damping {f_pp} {f_ub} {f_ps} ubevery {K}")
+            lmp.command("run 0")
+            got[(K, step)] = lmp_forces(lmp) - f0
+    for step in (0, 1, 2, 3, 6):
+        np.testing.assert_allclose(got[(1, step)], expect(1.0), rtol=1e-10, atol=1e-10)
+        w = 3.0 if step % 3 == 0 else 0.0
+        np.testing.assert_allclose(got[(3, step)], expect(w), rtol=1e-10, atol=1e-10)
+    assert np.abs(expect(3.0) - expect(0.0)).max() > 1.0    # the Urey-Bradley part is there
+
+
+def test_ubevery_must_be_positive(new_lammps, tmp_path):
+    xa, bonds = tu.random_aggregate(4, seed=3)
+    f = tmp_path / "d.data"
+    tu.make_data(f, xa, bonds, np.ones(4, int), with_configs=True)
+    lmp = new_lammps()
+    lmp.commands_string(tu.deck(f))
+    with pytest.raises(Exception) as err:
+        lmp.command("fix damp all fam/damping 1.0 0.1 1.0 ubevery 0")
+    assert "ubevery 0: K must be >= 1" in str(err.value)
+
+
 def _peaks(t, y):
     """Times and |values| of the local extrema of y (parabolic refinement)."""
     out_t, out_y = [], []

@@ -8,6 +8,7 @@
 #include "atom.h"
 #include "comm.h"
 #include "error.h"
+#include "fam_every.h"
 #include "force.h"
 #include "memory.h"
 #include "neighbor.h"
@@ -21,7 +22,7 @@ using namespace FixConst;
 /* ---------------------------------------------------------------------- */
 
 FixFAMDamping::FixFAMDamping(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), iswall(nullptr), nmax(0), fdamp(nullptr), dissipated(0.0), revpower(0.0), insetup(0)
+    Fix(lmp, narg, arg), ubevery(1), iswall(nullptr), nmax(0), fdamp(nullptr), dissipated(0.0), revpower(0.0), insetup(0)
 {
   if (narg < 6) utils::missing_cmd_args(FLERR, "fix fam/damping", error);
   f_pp = utils::numeric(FLERR, arg[3], false, lmp);
@@ -48,6 +49,12 @@ FixFAMDamping::FixFAMDamping(LAMMPS *lmp, int narg, char **arg) :
         iswall[t] = 1;
         iarg++;
       }
+    } else if (strcmp(arg[iarg], "ubevery") == 0) {
+      if (iarg + 1 >= narg) utils::missing_cmd_args(FLERR, "fix fam/damping ubevery", error);
+      ubevery = utils::inumeric(FLERR, arg[iarg + 1], false, lmp);
+      if (ubevery < 1)
+        error->all(FLERR, "Illegal fix fam/damping ubevery {}: K must be >= 1", ubevery);
+      iarg += 2;
     } else {
       error->all(FLERR, "Illegal fix fam/damping command: unknown keyword {}", arg[iarg]);
     }
@@ -169,15 +176,18 @@ void FixFAMDamping::post_force(int)
 
   // Urey-Bradley partners: the outer pair of every tee
 
-  if (f_ub != 0.0) {
+  // with ubevery K: only on multiples of K, weighted by K (impulse scheme, fam_every.h)
+  const double wub = FAMEvery::weight(ubevery, update->ntimestep);
+  if (f_ub != 0.0 && wub != 0.0) {
+    const double fub = wub * f_ub;
     int **anglelist = neighbor->anglelist;
     const int nanglelist = neighbor->nanglelist;
     for (int n = 0; n < nanglelist; n++) {
       const int i1 = anglelist[n][0], i3 = anglelist[n][2];
       if (anglelist[n][3] <= 0) continue;
-      const double fx = -f_ub * (v[i1][0] - v[i3][0]);
-      const double fy = -f_ub * (v[i1][1] - v[i3][1]);
-      const double fz = -f_ub * (v[i1][2] - v[i3][2]);
+      const double fx = -fub * (v[i1][0] - v[i3][0]);
+      const double fy = -fub * (v[i1][1] - v[i3][1]);
+      const double fz = -fub * (v[i1][2] - v[i3][2]);
       add(i1, fx, fy, fz);
       add(i3, -fx, -fy, -fz);
     }
