@@ -375,6 +375,7 @@ void FixFAMTopology::init()
       candcutsq[i][j] = bt ? (r0[bt] + neighbor->skin) * (r0[bt] + neighbor->skin) : 0.0;
     }
   candidates.clear();
+  nsorted = 0;
 
   // ghost atoms must reach 3 bonds (torsions with newton_bond off, 1-4 specials)
 
@@ -508,16 +509,18 @@ int FixFAMTopology::check_moved()
   int nlocal = atom->nlocal;
   if (checkgroup == atom->firstgroup) nlocal = atom->nfirst;
   const double trigger = 0.25 * neighbor->skin * neighbor->skin;
-  int flag = 0;
+  double d2max = 0.0;
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & checkbit)) continue;
     const double dx = x[i][0] - xhold[i][0], dy = x[i][1] - xhold[i][1],
                  dz = x[i][2] - xhold[i][2];
-    if (dx * dx + dy * dy + dz * dz > trigger) flag = 1;
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 > d2max) d2max = d2;
   }
-  int flagall;
-  MPI_Allreduce(&flag, &flagall, 1, MPI_INT, MPI_MAX, world);
-  return flagall;
+  double all = 0.0;
+  MPI_Allreduce(&d2max, &all, 1, MPI_DOUBLE, MPI_MAX, world);
+  maxdisp = sqrt(all);    // no atom moved farther since the last build (find_events)
+  return all > trigger;
 }
 
 /* ----------------------------------------------------------------------
@@ -531,9 +534,11 @@ int FixFAMTopology::check_moved()
 void FixFAMTopology::build_candidates(bool setup)
 {
   candidates.clear();
+  nsorted = 0;
   if (!createflag) return;
   if (ownsearch) {
     search_cells(setup && static_bondable());
+    sort_candidates();
     return;
   }
   if (!list) return;
@@ -554,6 +559,40 @@ void FixFAMTopology::build_candidates(bool setup)
       candidates.push_back({i, j, bondtype_of[type[i]][type[j]]});
     }
   }
+  sort_candidates();
+}
+
+/* ----------------------------------------------------------------------
+   neighcheck: the candidates in order of their gap |x_i - x_j| - r0 at the
+   build.  With every atom within maxdisp of its build position (check_moved),
+   a pair is now at least gap - 2 maxdisp beyond r0, so find_events stops at
+   the first candidate with gap > 2 maxdisp (the same events: exact).  Pairs
+   added later (add_broken_candidates) follow the sorted part and are always
+   tested.
+------------------------------------------------------------------------- */
+
+void FixFAMTopology::sort_candidates()
+{
+  nsorted = 0;
+  if (checkgroup < 0) return;    // no displacement bound: every candidate is tested
+  double **x = atom->x;
+  const size_t n = candidates.size();
+  std::vector<std::pair<double, size_t>> order(n);
+  for (size_t k = 0; k < n; k++) {
+    const auto &c = candidates[k];
+    const double dx = x[c[0]][0] - x[c[1]][0], dy = x[c[0]][1] - x[c[1]][1],
+                 dz = x[c[0]][2] - x[c[1]][2];
+    order[k] = {sqrt(dx * dx + dy * dy + dz * dz) - r0[c[2]], k};
+  }
+  std::sort(order.begin(), order.end());
+  std::vector<std::array<int, 3>> sorted(n);
+  candgap.resize(n);
+  for (size_t k = 0; k < n; k++) {
+    sorted[k] = candidates[order[k].second];
+    candgap[k] = order[k].first;
+  }
+  candidates.swap(sorted);
+  nsorted = n;
 }
 
 bool FixFAMTopology::candidate_pair(int i, int j) const
@@ -964,7 +1003,15 @@ void FixFAMTopology::find_events(std::vector<tagint> &ev)
   // creation: only the candidates of the last neighbor build can touch
 
   if (createflag) {
-    for (const auto &c : candidates) {
+    // sorted part (neighcheck): nothing beyond gap 2 maxdisp can touch (sort_candidates)
+    const double reach = 2.0 * maxdisp;
+    const size_t n = candidates.size();
+    for (size_t k = 0; k < n; k++) {
+      if (k < nsorted && candgap[k] > reach) {
+        k = nsorted - 1;    // skip the rest of the sorted part; test the appended ones
+        continue;
+      }
+      const auto &c = candidates[k];
       const int i = c[0], j = c[1], bt = c[2];
       const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
       if (dx * dx + dy * dy + dz * dz > r0[bt] * r0[bt]) continue;

@@ -93,6 +93,10 @@ class FixFAMTopology : public Fix {
   // contact candidates: pairs (local i, j, bond type) of the occasional list within
   // r0 + skin at the last neighbor build (no other pair can reach r0 before the next one)
   std::vector<std::array<int, 3>> candidates;
+  std::vector<double> candgap;    // neighcheck: gap |x_i - x_j| - r0 at the build, ascending
+  size_t nsorted = 0;              // candidates[0, nsorted) are sorted by candgap
+  double maxdisp = 0.0;            // neighcheck: largest displacement since the last build
+  void sort_candidates();
   double **candcutsq;    // [itype][jtype] (r0 + skin)^2 of the created bond type, 0: none
 
   // neighcheck GROUP: the skin check of the neighbor lists over the atoms of GROUP only
