@@ -20,6 +20,7 @@ rank ran it, nor on what that instance ran before.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
@@ -48,7 +49,9 @@ def _cwd(path: Path):
         os.chdir(old)
 
 
+@functools.lru_cache(maxsize=1)
 def fam_version() -> str:
+    """The installed fam package's version (looked up once per process)."""
     try:
         from importlib.metadata import version
 

@@ -34,7 +34,7 @@ from fam.campaign.driver import ImpactRunner
 from fam.campaign.store import ResultStore
 
 TAG_REQ, TAG_TASK = 11, 12
-POLL = 0.002  # s between polls of a pending MPI message
+POLL = 0.0005  # s between polls of a pending MPI message
 
 _MPI_ENV = ("PMI_RANK", "PMI_SIZE", "PMIX_RANK", "OMPI_COMM_WORLD_SIZE", "MPI_LOCALNRANKS",
             "HYDRA_CONTROL_FD")
@@ -189,6 +189,13 @@ def _master(comm, pending: deque, store: ResultStore, nworkers: int, bar, campai
             continue
         src = status.Get_source()
         kind, payload = comm.recv(source=src, tag=TAG_REQ)
+        # the worker gets its next task first, then the result is stored (the commit's
+        # fsync does not hold the worker up)
+        if pending:
+            _wait(comm.isend(pending.popleft().as_dict(), dest=src, tag=TAG_TASK))
+        else:
+            _wait(comm.isend(None, dest=src, tag=TAG_TASK))
+            active -= 1
         if kind == "result":
             store.insert(payload)
             counters["ran"] += 1
@@ -197,11 +204,6 @@ def _master(comm, pending: deque, store: ResultStore, nworkers: int, bar, campai
         elif kind == "failure":
             store.record_failure(payload[0], campaign, payload[1], rank=src)
             counters["failed"] += 1
-        if pending:
-            _wait(comm.isend(pending.popleft().as_dict(), dest=src, tag=TAG_TASK))
-        else:
-            _wait(comm.isend(None, dest=src, tag=TAG_TASK))
-            active -= 1
 
 
 def _run_mpi(cfg, db, workdir, verbose, keep, limit, fresh) -> dict:
