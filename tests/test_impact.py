@@ -235,6 +235,7 @@ def _two_particles(path: Path, bond_types: int):
     ({"step_bound": "network", "dt": 0.0005}, "leave dt at 0"),
     ({"mts_torsion": -1}, "mts_torsion must be an integer >= 0"),
     ({"mts_torsion": 2.5}, "mts_torsion must be an integer >= 0"),
+    ({"write_files": 2}, "write_files must be 0 or 1"),
 ])
 def test_bad_input(workdir, bad, message):
     bad = dict(bad)
@@ -447,3 +448,15 @@ def test_mts_torsion_sets_the_torsion_and_inversion_interval(workdir):
     assert (s["mts"], s["mts_torsion"]) == (4, 16)
     _, _, s = impact(workdir, U=10, tmax=1, mts=4)
     assert (s["mts"], s["mts_torsion"]) == (4, 4)
+
+
+@needs_plugin
+def test_write_files_0_writes_only_the_summary(workdir):
+    """write_files 0 (what fam.campaign passes): summary.json but no data files, and the
+    impact itself is the same."""
+    _, out1, s1 = impact(workdir, U=10, tmax=1)
+    _, out0, s0 = impact(workdir, U=10, tmax=1, write_files=0)
+    assert (out1 / "final.data").is_file() and (out1 / "initial.data").is_file()
+    assert not (out0 / "final.data").exists() and not (out0 / "initial.data").exists()
+    for key in ("steps", "bonds_broken", "bonds_formed", "wall_bonds_final", "dissipated"):
+        assert s0[key] == s1[key], key

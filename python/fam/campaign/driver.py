@@ -136,6 +136,9 @@ class ImpactRunner:
             self._reset(lmp)
             variables = task.variables()
             variables.update({"out": str(out), "fam_root": str(ROOT)})
+            # the states are read from LAMMPS (and initial.data/final.data only by user decks
+            # without fam_x0, which ignore the variable): no data files unless they are kept
+            variables.setdefault("write_files", "1" if self.keep else "0")
             for name, value in variables.items():
                 lmp.command(f'variable {name} index "{value}"')
             with _cwd(ROOT):
