@@ -234,8 +234,9 @@ def main() -> None:
             f"- Projection from {label}: velocity-averaged cost (mean over the measured speeds) case 1 = "
             f"{mean_case[1]:.2f} s (stands for cases 1-3), case 10 = {mean_case[10]:.2f} s "
             f"(cases 6-12), cases 4-5 (d_p = 10 nm) the geometric mean {dp10:.2f} s; "
-            f"168 000 impacts = {total:.3g} core-s = **{hours:.0f} h on 2 ranks** "
-            f"(target 4 h: needs {hours / 4:.0f}x).")
+            f"168 000 impacts = {total:.3g} core-s = **{hours:.1f} h on 2 ranks** "
+            + ("(target 4 h: met; a proxy, see bench_campaign.py for every case)." if hours <= 4
+               else f"(target 4 h: needs {hours / 4:.1f}x)."))
     split_rows = []
     if a.split:
         for case in a.cases:
