@@ -1003,8 +1003,9 @@ void FixFAMTopology::find_events(std::vector<tagint> &ev)
   // creation: only the candidates of the last neighbor build can touch
 
   if (createflag) {
-    // sorted part (neighcheck): nothing beyond gap 2 maxdisp can touch (sort_candidates)
-    const double reach = 2.0 * maxdisp;
+    // sorted part (neighcheck): nothing beyond gap 2 maxdisp can touch (sort_candidates);
+    // the 1e-9 y_cr margin keeps rounding-level contacts in the full test
+    const double reach = 2.0 * maxdisp + 1.0e-9 * ycr_max;
     const size_t n = candidates.size();
     for (size_t k = 0; k < n; k++) {
       if (k < nsorted && candgap[k] > reach) {
