@@ -15,7 +15,6 @@
 #include "update.h"
 
 #include <cstring>
-#include <type_traits>
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
@@ -138,14 +137,11 @@ void FixFAMDamping::post_force(int)
   const int *wall = iswall;
   double **fd_ghost = fdamp;
   double power = 0.0;
-  const std::true_type known_free{};
-  const std::false_type maybe_wall{};
 
-  // add fd to atom i: owned -> f (group, non-wall atoms only), ghost -> fdamp (newton_bond on);
-  // NOTWALL: the caller knows that i is not a wall atom (no type lookup)
-  auto add = [&](auto notwall, int i, double fx, double fy, double fz) {
+  // add fd to atom i: owned -> f (group, non-wall atoms only), ghost -> fdamp (newton_bond on)
+  auto add = [&](int i, double fx, double fy, double fz) {
     if (i < nlocal) {
-      if ((mask[i] & gbit) && (notwall.value || !wall[type[i]])) {    // walls are frozen
+      if ((mask[i] & gbit) && !wall[type[i]]) {    // walls are frozen
         f[i][0] += fx;
         f[i][1] += fy;
         f[i][2] += fz;
@@ -170,11 +166,11 @@ void FixFAMDamping::post_force(int)
       const double fx = -f_pp * (v[i1][0] - v[i2][0]);
       const double fy = -f_pp * (v[i1][1] - v[i2][1]);
       const double fz = -f_pp * (v[i1][2] - v[i2][2]);
-      add(known_free, i1, fx, fy, fz);
-      add(known_free, i2, -fx, -fy, -fz);
+      add(i1, fx, fy, fz);
+      add(i2, -fx, -fy, -fz);
     } else if (w1 != w2) {
       const int a = w1 ? i2 : i1;
-      add(known_free, a, -f_ps * v[a][0], -f_ps * v[a][1], -f_ps * v[a][2]);
+      add(a, -f_ps * v[a][0], -f_ps * v[a][1], -f_ps * v[a][2]);
     }
   }
 
@@ -192,8 +188,8 @@ void FixFAMDamping::post_force(int)
       const double fx = -fub * (v[i1][0] - v[i3][0]);
       const double fy = -fub * (v[i1][1] - v[i3][1]);
       const double fz = -fub * (v[i1][2] - v[i3][2]);
-      add(maybe_wall, i1, fx, fy, fz);
-      add(maybe_wall, i3, -fx, -fy, -fz);
+      add(i1, fx, fy, fz);
+      add(i3, -fx, -fy, -fz);
     }
   }
 
