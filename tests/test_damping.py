@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import forcecase as fc
 import topology_util as tu
 from fam import reference as famref
 from fam import topology as famtopo
@@ -35,15 +36,6 @@ def periodic_data(path, x, bonds, types, v):
     d.box[0] = [c[0] - L[0], c[0]]    # the face x = hi cuts through the aggregate centre
     d.extra = dict(tu.EXTRA)
     write_data(path, d)
-
-
-def lmp_forces(lmp):
-    ids = lmp.numpy.extract_atom("id")
-    f = lmp.numpy.extract_atom("f")
-    n = lmp.extract_global("nlocal")
-    out = np.zeros((n, 3))
-    out[ids[:n] - 1] = f[:n]
-    return out
 
 
 @pytest.mark.parametrize("newton", ["on", "off"])
@@ -72,10 +64,10 @@ def test_damping_forces_match_reference(new_lammps, tmp_path, newton, periodic):
     lmp.commands_string(tu.deck(f, newton_bond=newton, boundary="p p p" if periodic else "f f f",
                                 coeffs=SEMI_STIFF))
     lmp.command("run 0")
-    f0 = lmp_forces(lmp)
+    f0 = fc.gather(lmp, "f")
     lmp.command(f"fix damp all fam/damping {f_pp} {f_ub} {f_ps}")
     lmp.command("run 0")
-    fd = lmp_forces(lmp) - f0
+    fd = fc.gather(lmp, "f") - f0
     conf = famtopo.configurations(bonds)
     ub = famtopo.urey_bradley_pairs(famtopo.adjacency(conf["bonds"]))
     expect = famref.damping_forces(v, np.array(conf["bonds"]) - 1, types == 2, f_pp, f_ps,
@@ -118,10 +110,10 @@ def test_ubevery_applies_the_urey_bradley_damping_as_an_impulse(new_lammps, tmp_
             lmp.command("unfix damp" if got else "variable dummy equal 0")
             lmp.command(f"reset_timestep {step}")
             lmp.command("run 0")
-            f0 = lmp_forces(lmp)
+            f0 = fc.gather(lmp, "f")
             lmp.command(f"fix damp all fam/damping {f_pp} {f_ub} {f_ps} ubevery {K}")
             lmp.command("run 0")
-            got[(K, step)] = lmp_forces(lmp) - f0
+            got[(K, step)] = fc.gather(lmp, "f") - f0
     for step in (0, 1, 2, 3, 6):
         np.testing.assert_allclose(got[(1, step)], expect(1.0), rtol=1e-10, atol=1e-10)
         w = 3.0 if step % 3 == 0 else 0.0

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import forcecase as fc
 import topology_util as tu
 from conftest import run_lmp
 from fam import topology as famtopo
@@ -62,42 +63,23 @@ def aggregate_on_wall(seed=8):
     return x, bonds, types
 
 
-def _positions(lmp):
-    ids = lmp.numpy.extract_atom("id")
-    n = lmp.extract_global("nlocal")
-    out = np.zeros((n, 3))
-    out[ids[:n] - 1] = lmp.numpy.extract_atom("x")[:n]
-    return out
-
-
-def _forces(lmp):
-    ids = lmp.numpy.extract_atom("id")
-    n = lmp.extract_global("nlocal")
-    out = np.zeros((n, 3))
-    out[ids[:n] - 1] = lmp.numpy.extract_atom("f")[:n]
-    return out
-
-
 def true_omega(lmp, moving, h=1e-4):
     """sqrt of the largest eigenvalue of M^-1/2 H M^-1/2 over the moving atoms, H by central
     differences of LAMMPS's forces (all FAM terms, not only the springs of the bound)."""
-    ids = lmp.numpy.extract_atom("id")
-    n = lmp.extract_global("nlocal")
-    x = lmp.numpy.extract_atom("x")
+    x = fc.gather(lmp, "x")
     idx = np.where(moving)[0]
-    rowof = {int(ids[k]) - 1: k for k in range(n)}
     H = np.zeros((3 * len(idx), 3 * len(idx)))
     for a, i in enumerate(idx):
         for d in range(3):
-            x0 = x[rowof[i], d]
-            x[rowof[i], d] = x0 + h
-            lmp.command("run 0 post no")
-            fp = _forces(lmp)[idx].ravel()
-            x[rowof[i], d] = x0 - h
-            lmp.command("run 0 post no")
-            fm = _forces(lmp)[idx].ravel()
-            x[rowof[i], d] = x0
-            H[:, 3 * a + d] = -(fp - fm) / (2 * h)
+            f_pm = []
+            for step in (h, -h):
+                xs = x.copy()
+                xs[i, d] += step
+                fc.scatter_positions(lmp, xs)
+                lmp.command("run 0 post no")
+                f_pm.append(fc.gather(lmp, "f")[idx].ravel())
+            H[:, 3 * a + d] = -(f_pm[0] - f_pm[1]) / (2 * h)
+    fc.scatter_positions(lmp, x)
     H = 0.5 * (H + H.T)
     w = 1.0 / np.sqrt(np.repeat(np.full(len(idx), tu.MASS), 3))
     lam = np.linalg.eigvalsh(w[:, None] * H * w[None, :])
@@ -116,7 +98,7 @@ def test_bound_is_the_gershgorin_bound_and_covers_the_true_frequency(new_lammps,
     lmp.command("run 0 post no")
     omega = lmp.extract_fix("ts", 0, 1, 1)
     moving = types == 1
-    ref = gershgorin(_positions(lmp), types, bonds, tu.COEFFS["k_ub"], moving)
+    ref = gershgorin(fc.gather(lmp, "x"), types, bonds, tu.COEFFS["k_ub"], moving)
     assert omega == pytest.approx(ref, rel=1e-12)
     assert lmp.extract_global("dt") == pytest.approx(OMEGA_DT / ref, rel=1e-14)
     assert lmp.extract_fix("ts", 0, 1, 0) == lmp.extract_global("dt")
@@ -240,10 +222,7 @@ def test_bad_input_gives_clear_error(new_lammps, tmp_path, fixcmd, message):
 def test_requires_bond_style_fam(new_lammps, tmp_path):
     f = collision_data(tmp_path)
     lmp = new_lammps()
-    text = tu.deck(f, topo_args=None).replace("bond_style fam", "bond_style harmonic").replace(
-        f"bond_coeff 1 {tu.K_S} {tu.D_P} {tu.Y_CR}", "bond_coeff 1 1.0 20.0").replace(
-        f"bond_coeff 2 {tu.K_PS} {tu.R0_WALL} {tu.Y_CR_PS}", "bond_coeff 2 1.0 12.5")
-    lmp.commands_string(text)
+    lmp.commands_string(tu.with_harmonic_bonds(tu.deck(f, topo_args=None)))
     with pytest.raises(Exception) as err:
         lmp.commands_string("fix ts agg fam/timestep 0.3\nrun 1\n")
     assert "requires bond_style fam" in str(err.value)

@@ -487,10 +487,7 @@ def test_bad_input_gives_clear_error(new_lammps, tmp_path, edit, message):
 
 
 def test_bond_style_must_be_fam(new_lammps, tmp_path):
-    edit = lambda s: s.replace("bond_style fam", "bond_style harmonic").replace(  # noqa: E731
-        f"bond_coeff 1 {tu.K_S} {tu.D_P} {tu.Y_CR}", "bond_coeff 1 1.0 20.0").replace(
-        f"bond_coeff 2 {tu.K_PS} {tu.R0_WALL} {tu.Y_CR_PS}", "bond_coeff 2 1.0 12.5")
-    assert "bond_style fam" in _error_message(new_lammps, tmp_path, edit)
+    assert "bond_style fam" in _error_message(new_lammps, tmp_path, tu.with_harmonic_bonds)
 
 
 @pytest.mark.parametrize("kind, keyword", [("bond", "extra/bond/per/atom"),

@@ -181,6 +181,14 @@ def without_pair_style(text):
     return text.replace(old, "pair_style none\n")
 
 
+def with_harmonic_bonds(text):
+    """The deck of :func:`deck` with bond_style harmonic instead of fam (for the tests that a
+    FAM fix refuses another bond style)."""
+    return text.replace("bond_style fam", "bond_style harmonic").replace(
+        f"bond_coeff 1 {K_S} {D_P} {Y_CR}", "bond_coeff 1 1.0 20.0").replace(
+        f"bond_coeff 2 {K_PS} {R0_WALL} {Y_CR_PS}", "bond_coeff 2 1.0 12.5")
+
+
 def lammps_data(lmp):
     """Current state of ``lmp`` as a DataFile (through LAMMPS write_data)."""
     with tempfile.TemporaryDirectory() as tmp:
