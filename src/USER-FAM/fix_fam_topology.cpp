@@ -610,14 +610,17 @@ void FixFAMTopology::post_integrate()
   // pair lists then still hold newly bonded pairs, which the contact search skips, and
   // miss newly unbonded ones, which become candidates here) or with all other lists
 
+  // the step check follows creations only: a break removes a bond and its tees, so it can
+  // only lower every row of the bound (check_step; an O(N) pass, on every step of a large
+  // aggregate with events)
   if (topology_only) {
     if (!tlists) tlists = new FAMTopologyLists(lmp);
     tlists->after_events(touched, ref, listcheck);
     add_broken_candidates(events);
-    check_step(false);
+    if (nf) check_step(false);
   } else {
     next_reneighbor = update->ntimestep;
-    step_check_pending = 1;    // after this step's neighbor build (post_neighbor)
+    step_check_pending = nf > 0;    // after this step's neighbor build (post_neighbor)
   }
 }
 
