@@ -11,6 +11,8 @@ are timed one after another on the same sample, e.g. another deck file or plugin
 an earlier commit; their observables are compared impact by impact (identical or not).
 
     python bench/bench_campaign.py --run new:inputs/campaigns/paper.json
+    python bench/bench_campaign.py --run spec:inputs/campaigns/paper.json --profile spec=spec \\
+        --run campaign:inputs/campaigns/paper.json      # SPEC's settings against the profile
     python bench/bench_campaign.py --run before:inputs/campaigns/paper.json:/tmp/old.in:/tmp/oldplug \\
         --run new:inputs/campaigns/paper.json --section campaign-throughput
 """
@@ -30,9 +32,12 @@ from common import ROOT, machine, md_table, write_section
 
 
 def sample_config(src: Path, out: Path, name: str, aggregates: int, orientations: int,
-                  seed: int) -> int:
-    """Write the sample config; return the number of impacts of the full config."""
+                  seed: int, profile: str | None = None) -> int:
+    """Write the sample config (with ``profile`` instead of the config's own, if given);
+    return the number of impacts of the full config."""
     cfg = json.loads(src.read_text())
+    if profile is not None:
+        cfg["profile"] = profile
     n_agg = cfg["aggregates"].get("count", 1) if isinstance(cfg["aggregates"], dict) \
         else len(cfg["aggregates"])
     full = len(cfg["cases"]) * len(cfg["velocities"]) * n_agg * cfg.get("orientations", 1)
@@ -67,8 +72,11 @@ def main() -> None:
     ap.add_argument("--aggregates", type=int, default=1)
     ap.add_argument("--orientations", type=int, default=2)
     ap.add_argument("--seed", type=int, default=2031)
+    ap.add_argument("--profile", action="append", default=[], metavar="NAME=PROFILE",
+                    help="run NAME with speed profile PROFILE instead of its config's")
     ap.add_argument("--section", help="rewrite this section of docs/benchmarks.md")
     a = ap.parse_args()
+    profiles = dict(p.split("=", 1) for p in a.profile)
 
     from fam.lmp import mpirun_binary, subprocess_env
 
@@ -80,7 +88,8 @@ def main() -> None:
         parts = spec.split(":")
         name, config = parts[0], (ROOT / parts[1]).resolve()
         cfg = work / f"{name}.json"
-        full = sample_config(config, cfg, name, a.aggregates, a.orientations, a.seed)
+        full = sample_config(config, cfg, name, a.aggregates, a.orientations, a.seed,
+                             profiles.get(name))
         db = work / f"{name}.sqlite"
         env = subprocess_env()
         if len(parts) > 2 and parts[2]:
@@ -99,7 +108,8 @@ def main() -> None:
         n = len(got)
         hours = wall / n * full / 3600
         table.append([name, parts[1] + (f" (deck {parts[2]})" if len(parts) > 2 and parts[2]
-                                        else ""), n, f"{wall:.1f}", f"{wall / n:.3f}",
+                                        else "")
+                      + (f" (profile {profiles[name]})" if name in profiles else ""), n, f"{wall:.1f}", f"{wall / n:.3f}",
                       f"{hours:.1f}"])
         print(f"{name}: {n} impacts in {wall:.1f} s -> {full} impacts in {hours:.1f} h",
               flush=True)
@@ -116,6 +126,7 @@ def main() -> None:
             f"{a.aggregates} aggregate(s) x {a.orientations} orientations per case and "
             f"velocity)\n\nMachine: {mach}.\n\nCommand: `python bench/bench_campaign.py "
             + " ".join(f"--run {r}" for r in a.run)
+            + "".join(f" --profile {p}" for p in a.profile)
             + (f" --section {a.section}" if a.section else "") + "`.\n\n"
             + md_table(head, table) + "\n\n" + "\n".join(notes) + "\n")
     print(text)
