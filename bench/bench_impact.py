@@ -27,6 +27,8 @@ from common import ROOT, machine, md_table, timing_blocks, write_section
 AGG = {1: ROOT / "inputs/aggregates/dp5_df2.2/agg_00.data",
        10: ROOT / "inputs/aggregates/dp20_df2.2/agg_00.data"}
 # which measured case stands for which campaign case (same d_p => same dt, mass, tau_d)
+#: the campaign target: the full paper campaign on this 2-core machine, in hours
+TARGET_H = 1.0
 STANDS_FOR = {1: [1, 2, 3], 10: [6, 7, 8, 9, 10, 11, 12]}   # cases 4, 5 (d_p = 10): geometric mean
 CAMPAIGN_SPEEDS = 14
 GRID = [0.1, 0.5, 1, 2, 5, 7, 10, 20, 30, 50, 70, 100, 150, 200]   # SPEC.md default grid
@@ -235,8 +237,8 @@ def main() -> None:
             f"{mean_case[1]:.2f} s (stands for cases 1-3), case 10 = {mean_case[10]:.2f} s "
             f"(cases 6-12), cases 4-5 (d_p = 10 nm) the geometric mean {dp10:.2f} s; "
             f"168 000 impacts = {total:.3g} core-s = **{hours:.1f} h on 2 ranks** "
-            + ("(target 4 h: met; a proxy, see bench_campaign.py for every case)." if hours <= 4
-               else f"(target 4 h: needs {hours / 4:.1f}x)."))
+            + (f"(target {TARGET_H:g} h: met; a proxy, see bench_campaign.py for every case)."
+               if hours <= TARGET_H else f"(target {TARGET_H:g} h: needs {hours / TARGET_H:.1f}x)."))
     split_rows = []
     if a.split:
         for case in a.cases:

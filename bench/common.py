@@ -38,7 +38,11 @@ def machine() -> str:
 def aggregate(n: int, d_p: float = 20.0, df: float = 2.2, seed: int = 1) -> Path:
     """Path of a cached `fam generate --topology` aggregate of n particles (made if absent)."""
     CACHE.mkdir(parents=True, exist_ok=True)
-    f = CACHE / f"agg_n{n}_dp{d_p:g}_df{df:g}_s{seed}.data"
+    from fam.aggregate.datafile_build import ZORDER_MIN
+
+    # the atom order is part of the name: files from before Z-order are not reused
+    order = "_zorder" if n >= ZORDER_MIN else ""
+    f = CACHE / f"agg_n{n}_dp{d_p:g}_df{df:g}_s{seed}{order}.data"
     if not f.is_file():
         tmp = f.with_suffix(".tmp")
         t = time.perf_counter()

@@ -13,6 +13,8 @@ as |z| well above 2 in the pooled rows.  CPU time per impact is reported too.
 
     python bench/compare_paths.py A.sqlite B.sqlite [--label-a default --label-b fast]
     python bench/compare_paths.py A1.sqlite,A2.sqlite B1.sqlite,B2.sqlite   # several per side
+    python bench/compare_paths.py A.sqlite B.sqlite --exclude 1,2,3@100 --compact
+        # without cases 1-3 at U >= 100 m/s; only the differences, pooled per case
         [--write SECTION]      # also rewrite that section of docs/benchmarks.md
 """
 
@@ -82,9 +84,23 @@ def _stats(pairs: list[tuple[dict, dict]], key: str) -> tuple[float, float, floa
     return sum(a) / n, sum(b) / n, md, se
 
 
-def compare(path_a: str, path_b: str) -> tuple[list[list], list[list], dict]:
+def _excluded(key: tuple, exclude: list[tuple[set, float]]) -> bool:
+    return any(key[0] in cases and key[1] >= u_min for cases, u_min in exclude)
+
+
+def parse_exclude(text: str) -> tuple[set, float]:
+    """``1,2,3@100``: cases 1, 2, 3 at U >= 100 m/s."""
+    try:
+        cases, u_min = text.split("@")
+        return {int(c) for c in cases.split(",")}, float(u_min)
+    except ValueError:
+        raise SystemExit(f"compare_paths: --exclude {text!r}: give CASES@U_MIN, e.g. 1,2,3@100")
+
+
+def compare(path_a: str, path_b: str, exclude: list[tuple[set, float]] = ()
+            ) -> tuple[list[list], list[list], dict]:
     ra, rb = _rows(path_a), _rows(path_b)
-    common = sorted(set(ra) & set(rb))
+    common = sorted(k for k in set(ra) & set(rb) if not _excluded(k, exclude))
     if not common:
         raise SystemExit("compare_paths: the two stores share no impact (case, U, agg, seed)")
     groups: dict = defaultdict(list)
@@ -121,14 +137,30 @@ def main() -> None:
     ap.add_argument("--label-b", default="B")
     ap.add_argument("--write", help="rewrite this section of docs/benchmarks.md")
     ap.add_argument("--intro", default="", help="text above the tables (with --write)")
+    ap.add_argument("--exclude", action="append", default=[], metavar="CASES@U_MIN",
+                    help="leave out these cases at U >= U_MIN, e.g. 1,2,3@100")
+    ap.add_argument("--compact", action="store_true",
+                    help="only the differences, pooled per case, and a per-velocity summary")
     args = ap.parse_args()
-    rows, pooled, _ = compare(args.a, args.b)
+    rows, pooled, _ = compare(args.a, args.b, [parse_exclude(e) for e in args.exclude])
     head = ["case", "U m/s", "pairs"]
     for _key, name in OBS + EXTRA:
         head += [f"{name} {args.label_a}", f"{name} {args.label_b}", f"{name} diff ± se"]
     head += ["max abs z (observables)", f"s/impact {args.label_a}", f"s/impact {args.label_b}", "speed-up"]
-    text = (args.intro + "\n\nPooled over the velocities of each case:\n\n"
-            + md_table(head, pooled) + "\n\nPer velocity:\n\n" + md_table(head, rows) + "\n")
+    if args.compact:
+        keep = [0, 2] + [3 + 3 * k + 2 for k in range(len(OBS + EXTRA))] + \
+            list(range(3 + 3 * len(OBS + EXTRA), len(head)))
+        zs = sorted((float(r[-4]), r[0], r[1]) for r in rows)
+        n_over = sum(z > 2.0 for z, _, _ in zs)
+        text = (args.intro + "\n\nPooled over the velocities of each case:\n\n"
+                + md_table([head[k] for k in keep], [[r[k] for k in keep] for r in pooled])
+                + f"\n\nPer velocity ({len(rows)} points): max abs z above 2 at {n_over}; "
+                + "the largest: " + ", ".join(f"{z:.1f} (case {c}, {u:g} m/s)"
+                                             for z, c, u in zs[::-1][:3]) + ".\n")
+    else:
+        text = (args.intro + "\n\nPooled over the velocities of each case:\n\n"
+                + md_table(head, pooled) + "\n\nPer velocity:\n\n" + md_table(head, rows)
+                + "\n")
     print(text)
     if args.write:
         write_section(args.write, text)

@@ -220,3 +220,40 @@ def test_rg_conventions():
         radius_of_gyration(x, A, "gyration")
     with pytest.raises(ValueError, match="sphere radius"):
         radius_of_gyration(x, None, "fracval")
+
+
+def test_zorder_is_a_spatial_permutation():
+    from fam.geometry import zorder
+
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0, 100, size=(500, 3))
+    p = zorder(x)
+    assert sorted(p) == list(range(500))
+    # consecutive points in the order are much closer than consecutive points of the input
+    step = np.linalg.norm(np.diff(x[p], axis=0), axis=1).mean()
+    assert step < 0.5 * np.linalg.norm(np.diff(x, axis=0), axis=1).mean()
+    assert list(zorder(np.zeros((3, 3)))) == [0, 1, 2]      # ties keep their order
+
+
+def test_large_aggregates_are_written_in_zorder():
+    """From ZORDER_MIN spheres on, the file is the same aggregate (positions, bonds, R_g) in
+    Z-order, and says so; order='given' keeps the input order."""
+    from fam.aggregate.datafile_build import ZORDER_MIN
+    from fam.geometry import zorder
+
+    res = tunable_aggregate(ZORDER_MIN, D_P, 2.2, 1.3, seed=2)
+    z = aggregate_datafile(res.x, D_P, {"method": "tunable"})
+    g = aggregate_datafile(res.x, D_P, {"method": "tunable"}, order="given")
+    assert parse_meta(z.comment)["order"] == "zorder"
+    assert "order" not in parse_meta(g.comment)
+    p = zorder(g.x)
+    assert np.allclose(z.x, g.x[p])
+    assert parse_meta(z.comment)["R_g"] == pytest.approx(parse_meta(g.comment)["R_g"])
+    new_id = {int(old) + 1: k + 1 for k, old in enumerate(p)}
+    moved = sorted(tuple(sorted((new_id[i], new_id[j]))) for _, i, j in g.bonds())
+    assert sorted(tuple(sorted((i, j))) for _, i, j in z.bonds()) == moved
+    small = tunable_aggregate(40, D_P, 2.2, 1.3, seed=2)
+    assert np.allclose(aggregate_datafile(small.x, D_P).x, small.x - small.x.mean(axis=0))
+    with pytest.raises(ValueError, match="order must be"):
+        aggregate_datafile(small.x, D_P, order="hilbert")
+

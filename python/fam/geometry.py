@@ -181,3 +181,25 @@ def check_aggregate(x: np.ndarray, d_p, rtol: float = CONTACT_RTOL) -> np.ndarra
         raise ValueError(f"aggregate: not connected ({len(comps)} components, sizes "
                          f"{[len(c) for c in comps]})")
     return pairs
+
+
+def zorder(x: np.ndarray, bits: int = 21) -> np.ndarray:
+    """Permutation that puts points in Z-order (Morton order) of a ``2**bits`` grid over their
+    bounding box: points close in space become close in the order (ties keep their order).
+
+    LAMMPS stores atoms in the order of the data file and streams its topology lists in that
+    order, so a spatially ordered file keeps bonded atoms close in memory (docs/aggregates.md,
+    "Atom order").
+    """
+    x = np.asarray(x, dtype=float)
+    if len(x) == 0:
+        return np.zeros(0, dtype=int)
+    lo = x.min(axis=0)
+    span = np.maximum(x.max(axis=0) - lo, 1e-300)
+    top = (1 << bits) - 1
+    q = np.minimum((x - lo) / span * top, top).astype(np.uint64)
+    code = np.zeros(len(x), dtype=np.uint64)
+    for b in range(bits):
+        for axis in range(3):
+            code |= ((q[:, axis] >> np.uint64(b)) & np.uint64(1)) << np.uint64(3 * b + axis)
+    return np.argsort(code, kind="stable")

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from fam.datafile import AGG_MOL, DataFile
-from fam.geometry import coordination_number, radius_of_gyration, touching_pairs
+from fam.geometry import coordination_number, radius_of_gyration, touching_pairs, zorder
 from fam.params import NANO, load_cases, particle_mass
 from fam.topology import configurations
 
@@ -50,6 +50,11 @@ MEASURED_MAX = {
 }
 #: capacity >= CAPACITY_MARGIN x MEASURED_MAX (tests/test_capacity.py)
 CAPACITY_MARGIN = 2.0
+
+#: aggregates of at least this many spheres are written in Z-order (:func:`fam.geometry.zorder`;
+#: smaller ones keep the generator's order, as the bundled files do): at N = 10^5 the force
+#: loops then run about 1.4x faster (docs/benchmarks.md, section 3)
+ZORDER_MIN = 1000
 
 EXTRA_CAPACITY = {
     "extra bond per atom": 18,       # geometric bound z_pp_max + z_ps_max = 12 + 6
@@ -112,7 +117,7 @@ def particle_type_layout(diameters: np.ndarray, material: np.ndarray
 def aggregate_datafile(x: np.ndarray, d_p: float, meta: dict | None = None,
                        topology: bool = True, margin: float | None = None,
                        extra_capacity: dict | None = None, diameters=None,
-                       material=None) -> DataFile:
+                       material=None, order: str = "auto") -> DataFile:
     """Build the :class:`~fam.datafile.DataFile` of an aggregate.
 
     Parameters
@@ -137,14 +142,24 @@ def aggregate_datafile(x: np.ndarray, d_p: float, meta: dict | None = None,
         distinct pair (:func:`particle_type_layout`), bonds of the pair's bond type
         (:func:`fam.pair_params.bond_type`) for spheres touching at (d_i + d_j)/2, and the
         ``Atom Type Labels`` of :mod:`fam.datafile`.  Without them: one type of d_p.
+    order : str
+        Atom order of the file: ``"given"`` (the order of ``x``), ``"zorder"`` (spatial,
+        :func:`fam.geometry.zorder`; recorded as ``order=zorder`` in the first line) or
+        ``"auto"`` (zorder from :data:`ZORDER_MIN` spheres on).
     """
     from fam.datafile import WALL_LABEL, type_label
     from fam.pair_params import bond_type, densities, n_bond_types
 
+    if order not in ("auto", "given", "zorder"):
+        raise ValueError(f"order must be auto, given or zorder, got {order!r}")
     x = np.asarray(x, dtype=float)
     n = len(x)
     dia = np.full(n, float(d_p)) if diameters is None else np.asarray(diameters, dtype=float)
     mat = np.ones(n, dtype=int) if material is None else np.asarray(material, dtype=int)
+    spatial = order == "zorder" or (order == "auto" and n >= ZORDER_MIN)
+    if spatial:
+        perm = zorder(x)
+        x, dia, mat = x[perm], dia[perm], mat[perm]
     kinds, ptype = particle_type_layout(dia, mat)
     K = len(kinds)
     rho = densities()
@@ -160,6 +175,8 @@ def aggregate_datafile(x: np.ndarray, d_p: float, meta: dict | None = None,
     info = {"N": n, "d_p": float(d_p)}
     info.update(meta or {})
     info.update({"R_g": rg, "zeta_0": zeta0, "rg_convention": "centres"})
+    if spatial:
+        info["order"] = "zorder"
     ids = np.arange(1, n + 1)
     bonds = [(int(i) + 1, int(j) + 1) for i, j in pairs]
     topo: dict[str, list[tuple]] = {
