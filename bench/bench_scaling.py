@@ -231,7 +231,8 @@ def main() -> None:
                       "wall us/(particle step)", "CPU us/(particle step) (wall x CPU use)",
                       "% Bond / Neigh / Comm / Modify / Other"], rows)
     print(table)
-    text = (f"## 3. Scaling: time per step vs N and MPI ranks (free aggregate, case 10 "
+    title = "## 3. Scaling" if a.temp > 0 else "### 3a. The same scaling without motion"
+    text = (f"{title}: time per step vs N and MPI ranks (free aggregate, case 10 "
             f"styles + fam/topology + fam/damping + nve, `neighbor 4 {a.neigh}`, "
             f"{'internal motion ' + format(a.temp, 'g') + ' K' if a.temp > 0 else 'static: no motion, no topology events'})\n\n"
             f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py --temp {a.temp:g}` "
