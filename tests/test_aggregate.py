@@ -257,3 +257,17 @@ def test_large_aggregates_are_written_in_zorder():
     with pytest.raises(ValueError, match="order must be"):
         aggregate_datafile(small.x, D_P, order="hilbert")
 
+
+def test_fractal_report_skips_the_growth_fit_of_a_zordered_file(tmp_path):
+    from fam.aggregate.datafile_build import ZORDER_MIN
+    from fam.aggregate.fractal import fractal_report
+
+    res = tunable_aggregate(ZORDER_MIN, D_P, 2.2, 1.3, seed=4)
+    write_data(tmp_path / "z.data", aggregate_datafile(res.x, D_P, {"method": "tunable"}))
+    write_data(tmp_path / "g.data", aggregate_datafile(res.x, D_P, {"method": "tunable"},
+                                                       order="given"))
+    z, g = fractal_report(tmp_path / "z.data"), fractal_report(tmp_path / "g.data")
+    assert z["D_f_rg_n"] is None and "Z-order" in z["rg_n_skipped"]
+    assert g["D_f_rg_n"] == pytest.approx(2.2, abs=0.05)
+    assert z["D_f_pair_correlation"] == pytest.approx(g["D_f_pair_correlation"], rel=1e-9)
+

@@ -112,7 +112,12 @@ def fractal_report(path) -> dict:
     out = {"file": str(path), "N": int(len(x)), "d_p": float(d_p),
            "R_g": radius_of_gyration(x), "rg_convention": "centres"}
     if len(x) > 6:
-        out["D_f_rg_n"], out["k_f_rg_n"] = df_rg_growth(x, d_p)
+        if meta.get("order") == "zorder":    # the file order is not the growth order
+            out["D_f_rg_n"] = out["k_f_rg_n"] = None
+            out["rg_n_skipped"] = ("the file is in Z-order, not in growth order: the R_g-n fit "
+                                   "needs the growth order (docs/aggregates.md, 'Atom order')")
+        else:
+            out["D_f_rg_n"], out["k_f_rg_n"] = df_rg_growth(x, d_p)
         out["D_f_pair_correlation"] = df_pair_correlation(x, d_p)
         out["D_f_box_counting"] = df_box_counting(x, d_p)
     if kinds and len(kinds) > 1:
