@@ -268,3 +268,37 @@ def test_filesystem_type_of_a_path_and_of_a_missing_one(tmp_path):
     assert kind is not None
     assert store_mod.filesystem_type(tmp_path / "not" / "yet" / "x.sqlite") == kind
     assert store_mod.filesystem_type("/proc/self") == "proc"
+
+
+def test_shards_run_as_a_hyperqueue_task_array(runs, tmp_path):
+    """The Python form of docs/campaign.md's HyperQueue example, on a local HyperQueue
+    cluster (its server and one 2-core worker started by the hyperqueue module, no Slurm):
+    the NSHARDS shards as one job of NSHARDS tasks, then fam merge; the rows are those of
+    one unsharded run."""
+    hq = pytest.importorskip("hyperqueue")
+    from hyperqueue.cluster import LocalCluster, WorkerConfig
+
+    import sys
+
+    from fam import lmp as famlmp
+
+    env = famlmp.subprocess_env({"OMP_NUM_THREADS": "1"})
+    (tmp_path / "logs").mkdir()
+    job = hq.Job(default_workdir=str(ROOT))
+    for k in range(1, NSHARDS + 1):
+        job.program([sys.executable, "-m", "fam.cli", "campaign", str(runs["cfg"]),
+                     "--shard", f"{k}/{NSHARDS}", "--db", str(tmp_path / f"part_{k}.sqlite"),
+                     "--workdir", str(tmp_path / f"work_{k}"), "--quiet"],
+                    env=env, stdout=str(tmp_path / "logs" / f"{k}.out"),
+                    stderr=str(tmp_path / "logs" / f"{k}.err"))
+    with LocalCluster(server_dir=str(tmp_path / "hq"), worker_config=WorkerConfig(cores=2)) as c:
+        client = c.client()
+        ok = client.wait_for_jobs([client.submit(job)], raise_on_error=False)
+    logs = "\n".join(p.read_text()[-1500:] for p in sorted((tmp_path / "logs").glob("*")))
+    assert ok, logs
+    parts = sorted(tmp_path.glob("part_*.sqlite"))
+    assert len(parts) == NSHARDS, logs
+    out = tmp_path / "merged.sqlite"
+    proc = run_fam(["merge", out, *parts], cwd=ROOT, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert _stable(out) == _stable(runs["whole"])
