@@ -271,3 +271,17 @@ def test_fractal_report_skips_the_growth_fit_of_a_zordered_file(tmp_path):
     assert g["D_f_rg_n"] == pytest.approx(2.2, abs=0.05)
     assert z["D_f_pair_correlation"] == pytest.approx(g["D_f_pair_correlation"], rel=1e-9)
 
+
+def test_fam_generate_order_option(tmp_path):
+    """--order given keeps the growth order of a large aggregate; --order zorder reorders a
+    small one (a bad value: tests/test_bad_input_commands.py)."""
+    from fam.aggregate.datafile_build import ZORDER_MIN
+
+    common = ["generate", "--dp", "20", "--df", "2.2", "--seed", "1", "--no-topology"]
+    assert fam_main([*common, "--n", str(ZORDER_MIN), "--order", "given", "-o",
+                     str(tmp_path / "g.data")]) == 0
+    assert "order" not in parse_meta(read_data(tmp_path / "g.data").comment)
+    assert fam_main([*common, "--n", "40", "--order", "zorder", "-o",
+                     str(tmp_path / "z.data")]) == 0
+    assert parse_meta(read_data(tmp_path / "z.data").comment)["order"] == "zorder"
+

@@ -65,6 +65,9 @@ def register(subparsers) -> None:
     g.add_argument("--n", type=number(int, lo=2), default=40,
                    help="number of primary particles, >= 2 (default 40)")
     _add_growth_options(g, need_dp=True)
+    g.add_argument("--order", choices=("auto", "given", "zorder"), default="auto",
+                   help="atom order of the file: growth order (given), Z-order (zorder) or "
+                        "Z-order from 1000 spheres on (auto, default; docs/aggregates.md)")
     g.add_argument("-o", "--output", required=True, help="data file to write")
     g.set_defaults(func=cmd_generate)
 
@@ -110,7 +113,7 @@ def cmd_generate(args) -> int:
     topo = True if args.topology is None else args.topology
     write_data(args.output, aggregate_datafile(agg.x, args.dp, agg.meta, topology=topo,
                                                diameters=agg.diameters,
-                                               material=agg.material))
+                                               material=agg.material, order=args.order))
     return 0
 
 
