@@ -4,7 +4,7 @@ The lever: K impacts side by side in one instance (each aggregate over its own w
 far enough apart never to interact) share LAMMPS's per-step overheads (the Verlet loop,
 communication, neighbor checks, fix dispatch, thermo), so the cost per impact-step falls if
 those overheads dominate.  This script measures that ceiling without building the batching
-driver: K identical copies of one aggregate, 200 nm apart on a square grid, in one data
+driver: K identical copies of one aggregate on a square grid (footprints 3 d_p apart) in one data
 file, run through inputs/impact.in with the orientation step held at the identity (every
 copy touches the wall on the same step: all K are in contact for the whole timed run, the
 most favourable case).  The deck's wall covers the footprint of all K.  Reported: loop time
@@ -98,8 +98,8 @@ def main() -> None:
     if a.quick:
         a.copies, a.U, a.cases, a.repeat, a.no_write = [1, 4], [20.0], [10], 1, True
 
+    from fam.aggregate.population import case_dp_df
     from fam.campaign.profiles import load_profile
-    from fam.params import case_params
 
     profile = load_profile("campaign")
 
@@ -109,9 +109,8 @@ def main() -> None:
     deck = held_deck(work)
     rows, gains = [], []
     for case in a.cases:
-        src = ROOT / ("inputs/aggregates/dp5_df2.2/agg_00.data" if case <= 3
-                      else "inputs/aggregates/dp20_df2.2/agg_00.data")
-        d_p = case_params(case).d_p * 1e9    # nm (case_params is SI)
+        d_p, d_f = case_dp_df(case)    # nm; the bundled population of the case (paper.json)
+        src = ROOT / f"inputs/aggregates/dp{d_p:g}_df{d_f:g}/agg_00.data"
         files = {k: replicate(src, k, d_p, work / f"agg{case}_{k}.data") for k in a.copies}
         for U in a.U:
             settings = {**profile.settings_for(U, d_p),

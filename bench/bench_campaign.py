@@ -107,10 +107,9 @@ def main() -> None:
         stores[name] = got
         n = len(got)
         hours = wall / n * full / 3600
-        table.append([name, parts[1] + (f" (deck {parts[2]})" if len(parts) > 2 and parts[2]
-                                        else "")
-                      + (f" (profile {profiles[name]})" if name in profiles else ""), n, f"{wall:.1f}", f"{wall / n:.3f}",
-                      f"{hours:.1f}"])
+        label = parts[1] + (f" (deck {parts[2]})" if len(parts) > 2 and parts[2] else "") \
+            + (f" (profile {profiles[name]})" if name in profiles else "")
+        table.append([name, label, n, f"{wall:.1f}", f"{wall / n:.3f}", f"{hours:.1f}"])
         print(f"{name}: {n} impacts in {wall:.1f} s -> {full} impacts in {hours:.1f} h",
               flush=True)
     names = list(stores)

@@ -148,9 +148,10 @@ def main() -> None:
         head += [f"{name} {args.label_a}", f"{name} {args.label_b}", f"{name} diff ± se"]
     head += ["max abs z (observables)", f"s/impact {args.label_a}", f"s/impact {args.label_b}", "speed-up"]
     if args.compact:
-        keep = [0, 2] + [3 + 3 * k + 2 for k in range(len(OBS + EXTRA))] + \
-            list(range(3 + 3 * len(OBS + EXTRA), len(head)))
-        zs = sorted((float(r[-4]), r[0], r[1]) for r in rows)
+        keep = [0, 2] + [k for k, h in enumerate(head) if h.endswith("diff ± se")] + \
+            list(range(head.index("max abs z (observables)"), len(head)))
+        zcol = head.index("max abs z (observables)")
+        zs = sorted((float(r[zcol]), r[0], r[1]) for r in rows)
         n_over = sum(z > 2.0 for z, _, _ in zs)
         text = (args.intro + "\n\nPooled over the velocities of each case:\n\n"
                 + md_table([head[k] for k in keep], [[r[k] for k in keep] for r in pooled])
