@@ -144,6 +144,24 @@ def test_unstable_step_after_a_bond_forms(tmp_path):
                "unstable time step for the current bonds after the bond events of step 1")
 
 
+@pytest.mark.parametrize("nprocs,newton", [(1, "on"), (2, "on"), (2, "off")])
+def test_unstable_step_after_two_dimers_join(tmp_path, nprocs, newton):
+    """Two dimers, each stable (omega_b dt = 1.6), meet end to end: the joined inner spheres
+    carry two bonds (omega_b dt >= 1.6 sqrt 2 > 2).  The check after the events sums the rows
+    of the atoms the events touched only; with 2 ranks the new bond joins atoms of both
+    (the box is split at x = 0), so the rows need the ghosts' sums."""
+    a = tu.D_P / 2 + 0.01
+    x = np.array([[-a - tu.D_P, 0, 0], [-a, 0, 0], [a, 0, 0], [a + tu.D_P, 0, 0]])
+    v = np.array([[1.0, 0, 0], [1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]])
+    f = tmp_path / "s.data"
+    tu.make_data(f, x, [(1, 2), (3, 4)], np.ones(4, int), velocities=v, with_configs=True)
+    path = tmp_path / "in.lmp"
+    path.write_text(tu.deck(f, newton_bond=newton, dt=1.6 / dimer_omega())
+                    + "thermo 1\nrun 5\n")
+    fails_with(path, "unstable time step for the current bonds after the bond events of step",
+               nprocs=nprocs)
+
+
 def test_too_long_step_in_the_deck_is_named_not_a_capacity_overflow(tmp_path):
     """-var dt 0.01 (26x the case's stable step) stops with the step error instead of running
     to a 'settled' result or an angle-capacity overflow."""

@@ -53,7 +53,7 @@ template <bool SCALED> void AngleFAM::eval(int eflag, double w)
   eangle = 0.0;
 
   fixref->ensure_list(FAMKinds::ANGLE);
-  double **lref = fixref->list_refs(FAMKinds::ANGLE);
+  const double *lvals = fixref->list_vals(FAMKinds::ANGLE);
 
   double **x = atom->x;
   double **f = atom->f;
@@ -92,7 +92,7 @@ template <bool SCALED> void AngleFAM::eval(int eflag, double w)
     r13 = sqrt(del3x * del3x + del3y * del3y + del3z * del3z);
 
     // per-interaction references; capture unset ones from this geometry
-    double *ref = lref[n];
+    const double *ref = lvals + (bigint) n * FixFAMReference::NVAL[FAMKinds::ANGLE];
     c0 = ref[0];
     r0 = ref[1];
     if (c0 == FAM_UNSET || r0 == FAM_UNSET) {

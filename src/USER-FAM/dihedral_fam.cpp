@@ -57,7 +57,7 @@ template <bool SCALED> void DihedralFAM::eval(int eflag, double w)
   edihedral = 0.0;
 
   fixref->ensure_list(FAMKinds::DIHEDRAL);
-  double **lref = fixref->list_refs(FAMKinds::DIHEDRAL);
+  const double *lvals = fixref->list_vals(FAMKinds::DIHEDRAL);
 
   double **x = atom->x;
   double **f = atom->f;
@@ -106,7 +106,7 @@ template <bool SCALED> void DihedralFAM::eval(int eflag, double w)
     iAB = 1.0 / sqrt(Asq * Bsq);
     c = dot3(A, B) * iAB;
 
-    double *ref = lref[n];
+    const double *ref = lvals + (bigint) n * FixFAMReference::NVAL[FAMKinds::DIHEDRAL];
     c0 = ref[0];
     if (c0 == FAM_UNSET) {
       c0 = c;

@@ -49,6 +49,16 @@ constexpr const char *NAME[NKIND] = {"angle", "dihedral", "improper", "bond"};
 constexpr const char *EXTRA[NKIND] = {"extra/angle/per/atom", "extra/dihedral/per/atom",
                                       "extra/improper/per/atom", "extra/bond/per/atom"};
 
+// a patch of a topology list (FAMTopologyLists -> FixFAMReference::patch_list): entries
+// [from, from + len) of the old list are entries [to, to + len) of the new one; a new entry
+// at index to is stored in slot `slot` of local atom `owner`
+struct PatchRun {
+  int from, to, len;
+};
+struct PatchNew {
+  int to, owner, slot;
+};
+
 // columns of a row of the kind's neighbor topology list: the atoms, then the type
 inline int list_width(int k)
 {

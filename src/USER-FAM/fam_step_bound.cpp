@@ -14,6 +14,7 @@
 #include "force.h"
 #include "memory.h"
 #include "neighbor.h"
+#include "update.h"
 
 #include <cmath>
 
@@ -50,16 +51,77 @@ void FAMStepBound::init(const char *who, bool lenient)
 
 /* ---------------------------------------------------------------------- */
 
-double FAMStepBound::omega(int groupbit, const int *iswall, Fix *commfix)
+double FAMStepBound::omega(int groupbit, const int *iswall, Fix *commfix,
+                           const std::vector<int> *only, bool verify)
 {
   const int nlocal = atom->nlocal;
-  const int nall = nlocal + atom->nghost;
   if (atom->nmax > nmax) {
     nmax = atom->nmax;
     memory->destroy(row);
     memory->create(row, nmax, "fam:step_bound_row");
   }
-  for (int i = 0; i < nall; i++) row[i] = 0.0;
+  const int *mask = atom->mask;
+  const int *type = atom->type;
+  auto moving = [&](int i) { return (mask[i] & groupbit) && !(iswall && iswall[type[i]]); };
+
+  double local = 0.0;
+  if (only) {
+    if ((int) mark.size() < nlocal) mark.resize(nlocal, 0);
+    for (int i : *only) mark[i] = 1;
+    sum_rows(groupbit, iswall, commfix, only);
+    for (int i : *only) {
+      if (moving(i) && row[i] > local) local = row[i];
+      mark[i] = 0;
+    }
+    if (verify) {
+      // the same rows from the full pass: the restricted one sums the same springs of these
+      // atoms in the same order
+      std::vector<double> part;
+      for (int i : *only) part.push_back(row[i]);
+      sum_rows(groupbit, iswall, commfix, nullptr);
+      int bad = -1;
+      for (size_t q = 0; q < only->size() && bad < 0; q++) {
+        const int i = (*only)[q];
+        if (fabs(part[q] - row[i]) > 1e-12 * fabs(row[i])) bad = i;
+      }
+      if (bad >= 0)
+        error->one(FLERR,
+                   "Fix fam/topology listcheck: the step bound's row of atom {} from the "
+                   "touched atoms differs from the full pass on step {}",
+                   atom->tag[bad], update->ntimestep);
+    }
+  } else {
+    sum_rows(groupbit, iswall, commfix, nullptr);
+    for (int i = 0; i < nlocal; i++)
+      if (moving(i) && row[i] > local) local = row[i];
+  }
+  double all = 0.0;
+  MPI_Allreduce(&local, &all, 1, MPI_DOUBLE, MPI_MAX, world);
+  return sqrt(all);
+}
+
+/* ----------------------------------------------------------------------
+   the row sums; only: complete for its (marked) atoms and for all ghosts
+   (whose sums reach the owners by reverse communication), other local
+   rows partial.  Collective (reverse communication with newton_bond on)
+------------------------------------------------------------------------- */
+
+void FAMStepBound::sum_rows(int groupbit, const int *iswall, Fix *commfix,
+                            const std::vector<int> *only)
+{
+  const int nlocal = atom->nlocal;
+  const int nall = nlocal + atom->nghost;
+  if (only) {
+    for (int i : *only) row[i] = 0.0;
+    for (int i = nlocal; i < nall; i++) row[i] = 0.0;
+  } else {
+    for (int i = 0; i < nall; i++) row[i] = 0.0;
+  }
+  const char *mk = only ? mark.data() : nullptr;
+  // a spring is summed if it can reach a complete row
+  auto wanted = [&](int i, int j) {
+    return !mk || i >= nlocal || j >= nlocal || mk[i] || mk[j];
+  };
 
   double **x = atom->x;
   const int *mask = atom->mask;
@@ -84,7 +146,7 @@ double FAMStepBound::omega(int groupbit, const int *iswall, Fix *commfix)
   const int nbondlist = neighbor->nbondlist;
   for (int n = 0; n < nbondlist; n++) {
     const int i1 = bondlist[n][0], i2 = bondlist[n][1], t = bondlist[n][2];
-    if (t <= 0) continue;
+    if (t <= 0 || !wanted(i1, i2)) continue;
     // Hessian of 1/2 k (r - r0)^2: k n n^T + k (1 - r0/r) (1 - n n^T), norm k max(1, |1 - r0/r|)
     const double dx = x[i1][0] - x[i2][0], dy = x[i1][1] - x[i2][1], dz = x[i1][2] - x[i2][2];
     const double r = sqrt(dx * dx + dy * dy + dz * dz);
@@ -96,21 +158,12 @@ double FAMStepBound::omega(int groupbit, const int *iswall, Fix *commfix)
     const int nanglelist = neighbor->nanglelist;
     for (int n = 0; n < nanglelist; n++) {
       const int t = anglelist[n][3];
-      if (t <= 0 || kub[t] == 0.0) continue;
+      if (t <= 0 || kub[t] == 0.0 || !wanted(anglelist[n][0], anglelist[n][2])) continue;
       spring(anglelist[n][0], anglelist[n][2], kub[t]);
     }
   }
   if (newton_bond) comm->reverse_comm(commfix);
-
-  double local = 0.0;
-  for (int i = 0; i < nlocal; i++)
-    if (moving(i) && row[i] > local) local = row[i];
-  double all = 0.0;
-  MPI_Allreduce(&local, &all, 1, MPI_DOUBLE, MPI_MAX, world);
-  return sqrt(all);
 }
-
-/* ---------------------------------------------------------------------- */
 
 int FAMStepBound::pack_reverse(int n, int first, double *buf)
 {

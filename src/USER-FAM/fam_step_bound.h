@@ -25,6 +25,8 @@
 
 #include "pointers.h"
 
+#include <vector>
+
 namespace LAMMPS_NS {
 
 class FAMStepBound : protected Pointers {
@@ -38,8 +40,13 @@ class FAMStepBound : protected Pointers {
   void init(const char *who, bool lenient = false);
   // omega_b over the atoms in group bit groupbit that are not of a wall type (iswall[itype];
   // nullptr: no wall types).  commfix: the fix whose pack/unpack_reverse_comm call
-  // pack_reverse/unpack_reverse below (comm_reverse >= 1).  Collective.
-  double omega(int groupbit, const int *iswall, class Fix *commfix);
+  // pack_reverse/unpack_reverse below (comm_reverse >= 1).  only: if given, the rows of
+  // these local atoms only (sorted or not, no duplicates needed): the springs that touch
+  // one of them or a ghost atom are summed, so the work is one filtered pass over the bond
+  // and angle lists; verify: compare those rows with the full pass (error if different).
+  // Collective.
+  double omega(int groupbit, const int *iswall, class Fix *commfix,
+               const std::vector<int> *only = nullptr, bool verify = false);
   int pack_reverse(int n, int first, double *buf);
   void unpack_reverse(int n, int *list, double *buf);
   double memory_usage() const;
@@ -48,6 +55,9 @@ class FAMStepBound : protected Pointers {
   double *ks, *r0, *kub;    // per bond / angle type (from bond_style / angle_style fam)
   int nmax;
   double *row;              // per-atom Gershgorin row sum (owned + ghost)
+  std::vector<char> mark;   // omega(only): 1 for the local atoms of only
+  void sum_rows(int groupbit, const int *iswall, class Fix *commfix,
+                const std::vector<int> *only);
 };
 
 }    // namespace LAMMPS_NS

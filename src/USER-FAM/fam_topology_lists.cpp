@@ -14,6 +14,8 @@
 #include "neighbor.h"
 #include "update.h"
 
+#include <cstring>
+
 using namespace LAMMPS_NS;
 using namespace FAMKinds;
 
@@ -46,15 +48,11 @@ FAMTopologyLists::~FAMTopologyLists()
 void FAMTopologyLists::after_events(const std::vector<int> &touched, FixFAMReference *ref,
                               bool listcheck)
 {
-  const int nlocal = atom->nlocal;
-  if ((int) touchmark.size() < nlocal) touchmark.resize(nlocal, 0);
-  for (int i : touched) touchmark[i] = 1;
   int nout[NKIND] = {0, 0, 0, 0};
   bool ok = true;
   for (int k = 0; k < NKIND && ok; k++)
     if (has_style(force, k))
       ok = patch_kind(k, touched, list(neighbor, k), list_length(neighbor, k), nout[k]);
-  for (int i : touched) touchmark[i] = 0;
 
   if (!ok) {
     neighbor->build_topology();
@@ -75,7 +73,7 @@ void FAMTopologyLists::after_events(const std::vector<int> &touched, FixFAMRefer
   }
   for (int k = 0; k < NCONF; k++)
     if (has_style(force, k))
-      ref->patch_list(k, old[k], nold[k], tfrom[k].data(), towner[k].data(), tslot[k].data());
+      ref->patch_list(k, old[k], nold[k], truns[k], tnews[k]);
 
   if (!listcheck) return;
 
@@ -105,7 +103,11 @@ void FAMTopologyLists::after_events(const std::vector<int> &touched, FixFAMRefer
 /* ----------------------------------------------------------------------
    one kind: src/nsrc with the blocks of the touched atoms re-emitted, into
    the own buffer that is not src; false if the patch cannot reproduce
-   build_topology() (see above)
+   build_topology() (see above).  The entries between the touched blocks are
+   copied as whole runs (the rows of both lists are contiguous), and the
+   touched blocks are found by binary search on the owner, so the work is
+   the copy plus O(touched log N): LAMMPS's own list is checked once for the
+   owner order this needs, the own lists have it by construction.
 ------------------------------------------------------------------------- */
 
 bool FAMTopologyLists::patch_kind(int k, const std::vector<int> &touched, int **src, int nsrc,
@@ -113,32 +115,35 @@ bool FAMTopologyLists::patch_kind(int k, const std::vector<int> &touched, int **
 {
   const int width = list_width(k);
   const int na = NATOM[k];
+  const bool own_src = src && (tlist[k][0] == src || tlist[k][1] == src);
   const int b = (tlist[k][0] == src && src) ? 1 : 0;
   int **&dst = tlist[k][b];
   int &cap = tcap[k][b];
-  std::vector<int> &from = tfrom[k], &own = towner[k], &slt = tslot[k];
-  from.clear();
-  own.clear();
-  slt.clear();
+  std::vector<PatchRun> &runs = truns[k];
+  std::vector<PatchNew> &news = tnews[k];
+  runs.clear();
+  news.clear();
   const int nlocal = atom->nlocal;
   const bool newton = force->newton_bond;
   const Arrays arr = arrays(atom, k);
 
-  int n = 0;
-  int row[5];
-  auto push = [&](const int *r, int f, int o, int m) {
-    if (n == cap) {
-      cap = cap + cap / 2 + 64;
-      memory->grow(dst, cap, width, "fam/topology:tlist");
+  // rows one block of memory (memory->create/grow of LAMMPS and of this class)
+  if (nsrc > 0 && src[nsrc - 1] != src[0] + (size_t) (nsrc - 1) * width) return false;
+  auto owner = [&](int e) { return list_owner(k, src[e], newton); };
+  if (!own_src) {
+    int prev = -1;
+    for (int e = 0; e < nsrc; e++) {
+      const int o = owner(e);
+      if (o < prev || o < 0 || o >= nlocal) return false;
+      prev = o;
     }
-    for (int a = 0; a < width; a++) dst[n][a] = r[a];
-    from.push_back(f);
-    own.push_back(o);
-    slt.push_back(m);
-    n++;
-  };
-  // the entries NTopo*::build() emits for local atom i
+  }
+
+  // the new rows of the touched atoms, as NTopo*::build() emits them, into erows
+  std::vector<int> &erows = terows;
+  erows.clear();
   auto emit = [&](int i) -> bool {
+    int row[5];
     for (int m = 0; m < arr.num[i]; m++) {
       if (arr.type[i][m] <= 0) return false;
       int idx[4];
@@ -162,24 +167,54 @@ bool FAMTopologyLists::patch_kind(int k, const std::vector<int> &touched, int **
         if (!newton && !lowest) continue;
         row[na] = arr.type[i][m];
       }
-      push(row, -1, i, m);
+      erows.insert(erows.end(), row, row + width);
+      news.push_back({-1, i, m});
     }
     return true;
   };
 
-  size_t t = 0;
-  int prev = -1;
-  for (int e = 0; e < nsrc; e++) {
-    const int o = list_owner(k, src[e], newton);
-    if (o < prev || o < 0 || o >= nlocal) return false;
-    prev = o;
-    while (t < touched.size() && touched[t] <= o)
-      if (!emit(touched[t++])) return false;
-    if (touchmark[o]) continue;    // replaced by its re-emitted block
-    push(src[e], e, -1, -1);
+  // the block [lo, hi) of every touched atom in src and its new rows
+  std::vector<Block> &blocks = tblocks;
+  blocks.clear();
+  int pos = 0, removed = 0;
+  for (int t : touched) {
+    int lo = pos, hi = nsrc;    // first entry with owner >= t
+    while (lo < hi) {
+      const int mid = lo + (hi - lo) / 2;
+      if (owner(mid) < t) lo = mid + 1;
+      else hi = mid;
+    }
+    hi = lo;
+    while (hi < nsrc && owner(hi) == t) hi++;
+    const int first = static_cast<int>(news.size());
+    if (!emit(t)) return false;
+    blocks.push_back({lo, hi, first, static_cast<int>(news.size()) - first});
+    removed += hi - lo;
+    pos = hi;
   }
-  while (t < touched.size())
-    if (!emit(touched[t++])) return false;
-  nout = n;
-  return true;
+  nout = nsrc - removed + static_cast<int>(news.size());
+  if (nout > cap) {
+    cap = nout + nout / 2 + 64;
+    memory->grow(dst, cap, width, "fam/topology:tlist");
+  }
+
+  // runs between the blocks, then each block's new rows
+  int n = 0;
+  pos = 0;
+  auto copy_run = [&](int from, int len) {
+    if (len <= 0) return;
+    memcpy(dst[n], src[from], sizeof(int) * (size_t) len * width);
+    runs.push_back({from, n, len});
+    n += len;
+  };
+  for (const Block &bl : blocks) {
+    copy_run(pos, bl.lo - pos);
+    for (int q = 0; q < bl.count; q++) {
+      memcpy(dst[n], &erows[(size_t) (bl.first + q) * width], sizeof(int) * width);
+      news[bl.first + q].to = n++;
+    }
+    pos = bl.hi;
+  }
+  copy_run(pos, nsrc - pos);
+  return n == nout;
 }

@@ -43,9 +43,14 @@ class FAMTopologyLists : protected Pointers {
  private:
   int **tlist[FAMKinds::NKIND][2];    // own list storage per kind, two buffers (ping-pong)
   int tcap[FAMKinds::NKIND][2];
-  // per new entry: index in the old list (>= 0, copied) or -1 with its owner and slot
-  std::vector<int> tfrom[FAMKinds::NKIND], towner[FAMKinds::NKIND], tslot[FAMKinds::NKIND];
-  std::vector<char> touchmark;
+  // the last patch per kind: runs copied from the old list, new entries with their slots
+  std::vector<FAMKinds::PatchRun> truns[FAMKinds::NKIND];
+  std::vector<FAMKinds::PatchNew> tnews[FAMKinds::NKIND];
+  std::vector<int> terows;    // work space: the new rows of the touched atoms
+  struct Block {    // a touched atom's entries [lo, hi) in the old list, its new ones
+    int lo, hi, first, count;
+  };
+  std::vector<Block> tblocks;
   bool patch_kind(int kind, const std::vector<int> &touched, int **src, int nsrc, int &nout);
 };
 

@@ -31,6 +31,8 @@
 
 using namespace LAMMPS_NS;
 using namespace FixConst;
+using FAMKinds::PatchNew;
+using FAMKinds::PatchRun;
 
 using FAMKinds::NATOM;
 
@@ -39,7 +41,7 @@ constexpr int FixFAMReference::NVAL[];
 /* ---------------------------------------------------------------------- */
 
 FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), listref(nullptr), listslot(nullptr), nlost(0), nmax_fix(0), ninit(0)
+    Fix(lmp, narg, arg), listslot(nullptr), nlost(0), nmax_fix(0), ninit(0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix FAM/REFERENCE command: takes no arguments");
   if (atom->molecular != Atom::MOLECULAR)
@@ -53,16 +55,17 @@ FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
   wd_section = 1;    // (fix_fam_reference_data.cpp)
   ndata_write = ndata_read = 0;
 
-  listref = new double **[NKIND];
   listslot = new double **[NKIND];
   for (int k = 0; k < NKIND; k++) {
     maxslot[k] = 0;
     ref[k] = nullptr;
     key[k] = nullptr;
-    listref[k] = nullptr;
     listslot[k] = nullptr;
     listval[k] = nullptr;
     maxlist[k] = 0;
+    listslot2[k] = nullptr;
+    listval2[k] = nullptr;
+    maxlist2[k] = 0;
     list_ncalls[k] = -1;
     listptr_seen[k] = nullptr;
     nlist_seen[k] = -1;
@@ -88,11 +91,11 @@ FixFAMReference::~FixFAMReference()
   for (int k = 0; k < NKIND; k++) {
     memory->destroy(ref[k]);
     memory->destroy(key[k]);
-    memory->sfree(listref[k]);
     memory->sfree(listslot[k]);
     memory->sfree(listval[k]);
+    memory->sfree(listslot2[k]);
+    memory->sfree(listval2[k]);
   }
-  delete[] listref;
   delete[] listslot;
 }
 
@@ -176,8 +179,9 @@ void FixFAMReference::invalidate_lists()
 
 /* ---------------------------------------------------------------------- */
 
-void FixFAMReference::patch_list(int kind, int **oldlist, int nold, const int *from,
-                                 const int *owner, const int *slot)
+void FixFAMReference::patch_list(int kind, int **oldlist, int nold,
+                                 const std::vector<PatchRun> &runs,
+                                 const std::vector<PatchNew> &news)
 {
   if (!used[kind] || maxslot[kind] <= 0) return;
   if (stale[kind] || list_ncalls[kind] != neighbor->ncalls || listptr_seen[kind] != oldlist ||
@@ -188,29 +192,33 @@ void FixFAMReference::patch_list(int kind, int **oldlist, int nold, const int *f
   int nlist, **list;
   list_info(kind, nlist, list);
   const int na = NATOM[kind];
-  tagint *tag = atom->tag;
-  patchbuf.resize(nlist);
-  for (int n = 0; n < nlist; n++) {
-    if (from[n] >= 0) {
-      patchbuf[n] = listslot[kind][from[n]];
-      continue;
-    }
-    // a new entry: the same bookkeeping as build_list() for its slot
-    tagint tags[4];
-    for (int a = 0; a < na; a++) tags[a] = tag[list[n][a]];
-    patchbuf[n] = entry_ref(kind, owner[n], slot[n], tags);
-  }
-  // the cached values: a kept entry's from the old cache (contiguous), a new one's from its slot
   const int nv = NVAL[kind];
-  patchval.resize((size_t) nlist * nv);
-  for (int n = 0; n < nlist; n++) {
-    const double *src = from[n] >= 0 ? listval[kind] + (bigint) from[n] * nv : patchbuf[n];
-    for (int v = 0; v < nv; v++) patchval[(size_t) n * nv + v] = src[v];
+  tagint *tag = atom->tag;
+  if (nlist > maxlist2[kind]) {
+    maxlist2[kind] = nlist + nlist / 4 + 16;
+    listslot2[kind] = (double **) memory->srealloc(
+        listslot2[kind], sizeof(double *) * maxlist2[kind], "fam/reference:listslot");
+    listval2[kind] = (double *) memory->srealloc(
+        listval2[kind], sizeof(double) * maxlist2[kind] * nv, "fam/reference:listval");
   }
-  grow_listref(kind, nlist);
-  std::copy(patchbuf.begin(), patchbuf.end(), listslot[kind]);
-  std::copy(patchval.begin(), patchval.end(), listval[kind]);
-  for (int n = 0; n < nlist; n++) listref[kind][n] = listval[kind] + (bigint) n * nv;
+  double **slot2 = listslot2[kind];
+  double *val2 = listval2[kind];
+  // kept entries: their slots and cached values, run by run
+  for (const PatchRun &r : runs) {
+    memcpy(slot2 + r.to, listslot[kind] + r.from, sizeof(double *) * r.len);
+    memcpy(val2 + (bigint) r.to * nv, listval[kind] + (bigint) r.from * nv,
+           sizeof(double) * r.len * nv);
+  }
+  // a new entry: the same bookkeeping as build_list() for its slot, values from the slot
+  for (const PatchNew &q : news) {
+    tagint tags[4];
+    for (int a = 0; a < na; a++) tags[a] = tag[list[q.to][a]];
+    slot2[q.to] = entry_ref(kind, q.owner, q.slot, tags);
+    for (int v = 0; v < nv; v++) val2[(bigint) q.to * nv + v] = slot2[q.to][v];
+  }
+  std::swap(listslot[kind], listslot2[kind]);
+  std::swap(listval[kind], listval2[kind]);
+  std::swap(maxlist[kind], maxlist2[kind]);
   list_ncalls[kind] = neighbor->ncalls;
   listptr_seen[kind] = list;
   nlist_seen[kind] = nlist;
@@ -231,7 +239,7 @@ void FixFAMReference::capture(int kind, int n, const double *values)
 
   double *r = listslot[kind][n];
   if (r == dummy[kind]) return;
-  double *cached = listref[kind][n];
+  double *cached = listval[kind] + (bigint) n * nv;
   for (int v = 0; v < nv; v++) cached[v] = values[v];
   if (force->newton_bond) {
     for (int v = 0; v < nv; v++) r[v] = values[v];
@@ -332,7 +340,7 @@ double FixFAMReference::memory_usage()
   for (int k = 0; k < NKIND; k++) {
     bytes += (double) nmax_fix * maxslot[k] *
         (NVAL[k] * sizeof(double) + sizeof(bigint));
-    bytes += (double) maxlist[k] * (2 * sizeof(double *) + NVAL[k] * sizeof(double));
+    bytes += (double) (maxlist[k] + maxlist2[k]) * (sizeof(double *) + NVAL[k] * sizeof(double));
   }
   return bytes;
 }
@@ -617,8 +625,6 @@ void FixFAMReference::grow_listref(int kind, int nlist)
 {
   if (nlist <= maxlist[kind]) return;
   maxlist[kind] = nlist + nlist / 4 + 16;
-  listref[kind] = (double **) memory->srealloc(listref[kind], sizeof(double *) * maxlist[kind],
-                                               "fam/reference:listref");
   listslot[kind] = (double **) memory->srealloc(
       listslot[kind], sizeof(double *) * maxlist[kind], "fam/reference:listslot");
   listval[kind] = (double *) memory->srealloc(
@@ -629,17 +635,15 @@ void FixFAMReference::grow_listref(int kind, int nlist)
 void FixFAMReference::fill_listval(int kind, int nlist)
 {
   const int nv = NVAL[kind];
-  double **lref = listref[kind], **lslot = listslot[kind];
+  double **lslot = listslot[kind];
   double *val = listval[kind];
-  for (int n = 0; n < nlist; n++) {
-    lref[n] = val + (bigint) n * nv;
-    for (int v = 0; v < nv; v++) lref[n][v] = lslot[n][v];
-  }
+  for (int n = 0; n < nlist; n++)
+    for (int v = 0; v < nv; v++) val[(bigint) n * nv + v] = lslot[n][v];
 }
 
 /* ----------------------------------------------------------------------
-   cache: listref[kind][n] -> values of entry n of the neighbor topology list
-   (a contiguous copy; listslot[kind][n] -> their slot).
+   cache: listval[kind] + n * NVAL = values of entry n of the neighbor
+   topology list (a contiguous copy; listslot[kind][n] -> their slot).
    Storage atom of an entry: FAMKinds::list_owner() (fam_kinds.h).
 ------------------------------------------------------------------------- */
 

@@ -26,8 +26,8 @@
    write_restart/read_restart (restart_peratom) without communication.
 
    Styles read them through a per-neighbor-list cache: after every
-   neighbor list build, list_ref(kind, n) points at the values of entry n
-   of neighbor->anglelist / dihedrallist / improperlist, held in a
+   neighbor list build, list_vals(kind) + n * NVAL[kind] holds the values of
+   entry n of neighbor->anglelist / dihedrallist / improperlist, a
    contiguous array in list order (a copy of the slot values: the force
    loops stream it instead of touching one per-atom row of maxslot*NVAL
    values per atom, whose stride grows with the extra/.../per/atom
@@ -90,10 +90,10 @@ class FixFAMReference : public Fix {
   // rebuild the cache of this kind if the neighbor lists were rebuilt since
   void ensure_list(int kind);
   // NVAL[kind] values of entry n of the kind's neighbor topology list
-  double *list_ref(int kind, int n) { return listref[kind][n]; }
-  // the whole cache of a kind (valid until the next ensure_list/build_list): hoisted by the
-  // styles out of their interaction loops
-  double **list_refs(int kind) { return listref[kind]; }
+  double *list_ref(int kind, int n) { return listval[kind] + (bigint) n * NVAL[kind]; }
+  // the whole cache of a kind, entry n at n * NVAL[kind] (valid until the next
+  // ensure_list/build_list/patch_list): hoisted by the styles out of their interaction loops
+  const double *list_vals(int kind) const { return listval[kind]; }
   // store captured values for entry n in every local copy of the interaction
   void capture(int kind, int n, const double *values);
 
@@ -109,12 +109,12 @@ class FixFAMReference : public Fix {
   void invalidate_lists();
   // fix fam/topology replaced the entries of some storage atoms in the kind's topology list
   // (now neighbor->*list; the result equals what neighbor->build_topology() gives, in its
-  // order): from[n] >= 0 is the index of entry n in the previous list oldlist/nold (its cache
-  // entry is kept), from[n] < 0 marks a new entry stored in slot slot[n] of local atom
-  // owner[n].  The cache follows without a search over all entries; a cache that was not
+  // order): runs are entries copied from the previous list oldlist/nold (their cache entries
+  // are kept), news the new entries with their storage slots (fam_kinds.h).  The cache
+  // follows by copying the runs, without a search over all entries; a cache that was not
   // current for oldlist is rebuilt at the next ensure_list() instead.
-  void patch_list(int kind, int **oldlist, int nold, const int *from, const int *owner,
-                  const int *slot);
+  void patch_list(int kind, int **oldlist, int nold, const std::vector<FAMKinds::PatchRun> &runs,
+                  const std::vector<FAMKinds::PatchNew> &news);
   // values of the interaction whose local atom indices are atoms[0..NATOM-1] (list order),
   // or nullptr if no local copy exists (not hot: searches the storage atom's slots)
   double *find_ref(int kind, const int *atoms);
@@ -152,10 +152,12 @@ class FixFAMReference : public Fix {
   int maxslot[NKIND];        // slots per atom (angle_per_atom, ...)
   double **ref[NKIND];       // ref[kind][i][m*NVAL+v]
   bigint **key[NKIND];       // key[kind][i][m]: tag_key() of the interaction's tags, 0 = unstamped
-  double ***listref;         // listref[kind][n] -> &listval[kind][n*NVAL] (the styles' cache)
   double ***listslot;        // listslot[kind][n] -> &ref[kind][owner][slot*NVAL] (its storage)
   double *listval[NKIND];    // the values of the entries, contiguous in list order
   int maxlist[NKIND];
+  double **listslot2[NKIND]; // patch_list() writes the patched cache here, then swaps
+  double *listval2[NKIND];
+  int maxlist2[NKIND];
   bigint list_ncalls[NKIND]; // neighbor->ncalls at the last cache build
   bigint nlost;              // interactions whose key did not match (recaptured)
   double dummy[NKIND][3];    // all-UNSET values for entries without storage
@@ -165,8 +167,6 @@ class FixFAMReference : public Fix {
   int used[NKIND];           // 1: a style reads this kind (cache kept up to date)
   int nmax_fix;              // rows allocated in ref[]/key[]
   int ninit;                 // rows [0, ninit) initialised; the rest on first access (init_rows)
-  std::vector<double *> patchbuf;    // patch_list() work space: slots
-  std::vector<double> patchval;      // and values
   bigint ndata_write;        // data file: interactions written (global, counted in init())
   bigint ndata_read;         // data file: lines announced by the header line
   int data_writes(int kind, int i, int m);    // slot m of atom i is written (once per interaction)
@@ -189,7 +189,7 @@ class FixFAMReference : public Fix {
   // first use, a stale key (changed by a command that does not know FAM) counted and reset
   double *entry_ref(int kind, int i, int m, const tagint *tags);
   void grow_listref(int kind, int nlist);
-  void fill_listval(int kind, int nlist);    // listval <- the slots, listref -> listval
+  void fill_listval(int kind, int nlist);    // listval <- the slots
   void init_rows(int n);     // initialise rows [ninit, n) (all values UNSET, keys 0)
   void clear_row(int i);
   static bigint tag_key(const tagint *tags, int na);

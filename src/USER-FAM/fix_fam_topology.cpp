@@ -504,11 +504,12 @@ void FixFAMTopology::check_overlaps()
 }
 
 // the step against the Gershgorin bound of the current bonds (fam_step_bound.h), at set-up
-// and after bond events; collective
-void FixFAMTopology::check_step(bool setup)
+// and after bond events (only: the rows of these local atoms, the only ones an event changed);
+// collective
+void FixFAMTopology::check_step(bool setup, const std::vector<int> *only)
 {
   if (step_set_by_bound) return;
-  const double omega = stepbound->omega(moving_bit(), iswall, this);
+  const double omega = stepbound->omega(moving_bit(), iswall, this, only, listcheck != 0);
   const double dt = update->dt;
   if (omega * dt <= FAMStepBound::VERLET_LIMIT) return;
   error->all(FLERR,
@@ -611,13 +612,14 @@ void FixFAMTopology::post_integrate()
   // miss newly unbonded ones, which become candidates here) or with all other lists
 
   // the step check follows creations only: a break removes a bond and its tees, so it can
-  // only lower every row of the bound (check_step; an O(N) pass, on every step of a large
-  // aggregate with events)
+  // only lower every row of the bound; a creation changes the rows of the touched atoms only
+  // (new bonds and the Urey-Bradley springs of new tees join atoms within 2 bonds of an
+  // endpoint), so only theirs are summed (check_step; one filtered pass over the lists)
   if (topology_only) {
     if (!tlists) tlists = new FAMTopologyLists(lmp);
     tlists->after_events(touched, ref, listcheck);
     add_broken_candidates(events);
-    if (nf) check_step(false);
+    if (nf) check_step(false, &touched);
   } else {
     next_reneighbor = update->ntimestep;
     step_check_pending = nf > 0;    // after this step's neighbor build (post_neighbor)

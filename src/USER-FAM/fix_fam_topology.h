@@ -175,7 +175,7 @@ class FixFAMTopology : public Fix {
   int contactcheck;                 // keyword: refuse contacts deep inside r0 (both checks)
   void check_finite(std::vector<tagint> &mine);
   void check_overlaps();
-  void check_step(bool setup);
+  void check_step(bool setup, const std::vector<int> *only = nullptr);
   int moving_bit() const { return checkgroup >= 0 ? checkbit : groupbit; }
 
   // ---- the fix itself (fix_fam_topology.cpp) ----------------------------------------

@@ -190,7 +190,7 @@ template <bool SCALED> void ImproperFAM::eval(int eflag, double w)
   eimproper = 0.0;
 
   fixref->ensure_list(FAMKinds::IMPROPER);
-  double **lref = fixref->list_refs(FAMKinds::IMPROPER);
+  const double *lvals = fixref->list_vals(FAMKinds::IMPROPER);
 
   double **x = atom->x;
   double **f = atom->f;
@@ -225,7 +225,7 @@ template <bool SCALED> void ImproperFAM::eval(int eflag, double w)
     const double d13 = s.dd[1] = dot3(r[1], r[3]);
     const double d23 = s.dd[2] = dot3(r[2], r[3]);
 
-    const double *ref = lref[n];
+    const double *ref = lvals + (bigint) n * FixFAMReference::NVAL[FAMKinds::IMPROPER];
     s.newref = s.any = s.direct = false;
     s.e = s.a = 0.0;
     s.b[0] = s.b[1] = s.b[2] = 0.0;
