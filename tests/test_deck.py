@@ -30,7 +30,8 @@ CHECKED_BY_STYLES = {"case": "include", "agg": "read_data", "seed": "fam_orient"
                      "mts": "angle_style fam every", "mts_ubdamp": "fix fam/damping ubevery",
                      "window": "fix fam/settle window", "vrest": "fix fam/settle vrest",
                      "etol": "fix fam/settle etol", "ufloor": "fix fam/settle ufloor",
-                     "tmin": "fix fam/settle tmin", "fam_root": "include",
+                     "tmin": "fix fam/settle tmin", "separated": "fix fam/settle separated",
+                     "fam_root": "include",
                      "out": "fam_outdir"}
 #: the same for the DEM-JKR deck (its settings table: DS.JKR_SETTINGS)
 JKR_CHECKED_BY_COMMANDS = {"case": "include", "agg": "read_data", "seed": "fam_orient",

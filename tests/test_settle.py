@@ -11,11 +11,17 @@ the C++:
 * an atom in the ``wall`` region stops with an error naming it; a non-finite velocity stops
   the settle run through fix fam/topology's guard;
 * bad arguments give errors naming the keyword;
-* 1 and 2 MPI ranks stop on the same step.
+* 1 and 2 MPI ranks stop on the same step;
+* ``separated yes``: free singlets that can no longer meet end the run at the first check,
+  singlets whose straight lines pass within contact distance, one heading for the wall, or
+  a dimer whose internal energy could still break its bond do not; the damped dimer ends at
+  the check the analytic decay predicts; a shattered impact ends earlier with the same bond
+  events and fragments, on 1 and 2 ranks.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import re
 
@@ -23,7 +29,7 @@ import numpy as np
 import pytest
 
 import topology_util as tu
-from conftest import run_lmp
+from conftest import ROOT, run_lmp
 
 F_PP = 13.37            # pN ns/nm (ag/ns), the 20 nm damping of tests/test_damping.py
 DT = 1e-4               # ns
@@ -70,7 +76,7 @@ def dimer_commands(path, v0=V0, settle="", dt=DT) -> str:
 
 
 def settle_vector(lmp) -> list[float]:
-    return [lmp.extract_fix("settle", 0, 1, i) for i in range(13)]
+    return [lmp.extract_fix("settle", 0, 1, i) for i in range(14)]
 
 
 def window_dissipation(j: int) -> float:
@@ -244,3 +250,110 @@ def test_one_and_two_ranks_stop_on_the_same_step(tmp_path, newton):
         assert m, proc.stdout[-2000:]
         steps.append(int(m.group(1)))
     assert steps[0] == steps[1] == round(3 * WINDOW / DT)
+
+
+# --------------------------------------------------------------------------- separated yes
+SEP = "vrest 1e-3 etol 1e-300 tmax 5 separated yes"    # never settles by the window test
+R0_MAX = max(tu.D_P, tu.R0_WALL)                         # the largest contact distance
+PROVEN, DIMER_ENERGY, MAY_MEET, MAY_REACH_WALL = 0, 3, 4, 5
+
+
+def spheres_commands(path, x, v, types=None, bonds=(), settle=SEP, boundary="f f f"):
+    x, v = np.asarray(x, float), np.asarray(v, float)
+    types = [1] * len(x) if types is None else types
+    tu.make_data(path, x, list(bonds), types, velocities=v)
+    return (tu.deck(path, damping=f"{F_PP} 0.0 0.0", boundary=boundary)
+            + f"fix settle agg fam/settle topo damp speed {SPEED} check {CHECK} window "
+              f"{WINDOW} {settle}\n")
+
+
+def run_checks(lmp, n):
+    """Run n check intervals (or until the fix stops the run); the fix's vector."""
+    lmp.command(f"run {round(n * CHECK / DT)}")
+    return settle_vector(lmp)
+
+
+@pytest.mark.parametrize("b_over_reach,proven", [(1.05, True), (0.95, False)])
+def test_separated_singlets_by_their_closest_approach(new_lammps, tmp_path, b_over_reach,
+                                                      proven):
+    """Two singlets fly toward each other on parallel lines b apart: they can never touch if
+    b exceeds the largest contact distance (the run ends at the first check, reason 3,
+    settled 1), and may if it does not (no end, the test names the pair)."""
+    b = b_over_reach * R0_MAX
+    x = [[0.0, 0.0, 0.0], [10 * tu.D_P, b, 0.0]]
+    v = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]]
+    lmp = new_lammps()
+    lmp.commands_string(spheres_commands(tmp_path / "s.data", x, v))
+    out = run_checks(lmp, 1.5)
+    if proven:
+        assert out[1] == 3 and out[0] == 1 and out[13] == PROVEN
+        assert out[2] == pytest.approx(CHECK, abs=DT)
+    else:
+        assert out[1] == 0 and out[13] == MAY_MEET
+
+
+@pytest.mark.parametrize("vz,proven", [(1.0, True), (-1.0, False)])
+def test_separated_needs_the_line_to_miss_the_wall(new_lammps, tmp_path, vz, proven):
+    """A singlet 3 d_p above a wall sphere (type 2, at rest, outside the group): moving up it
+    can never reach the wall; moving down it can."""
+    x = [[0.0, 0.0, 3 * tu.D_P], [0.0, 0.0, 0.0]]
+    v = [[0.0, 0.0, vz], [0.0, 0.0, 0.0]]
+    lmp = new_lammps()
+    lmp.commands_string(spheres_commands(tmp_path / "s.data", x, v, types=[1, 2]))
+    out = run_checks(lmp, 1.5)
+    assert (out[1] == 3) == proven
+    assert out[13] == (PROVEN if proven else MAY_REACH_WALL)
+
+
+def test_separated_waits_for_the_dimer_energy_the_analytic_decay_gives(new_lammps, tmp_path):
+    """The damped dimer at v0 = 4 nm/ns: its internal energy starts above half the break
+    energy 1/2 k_s (y_cr - r0)^2 (times Verlet's factor) and ends below it between the
+    first and the second check (analytic solution): the run ends at the second check."""
+    v0 = 4.0
+    e_break = 0.5 * tu.K_S * (tu.Y_CR - tu.D_P) ** 2
+    wdt = math.sqrt(2 * tu.K_S / tu.MASS) * DT
+    threshold = 0.5 * (1 - wdt ** 2 / 4) * e_break
+    energy = [float(dimer_energy(k * CHECK)) * (v0 / V0) ** 2 for k in range(3)]
+    assert energy[1] > 1.03 * threshold and energy[2] < 0.97 * threshold, energy
+    lmp = new_lammps()
+    lmp.commands_string(dimer_commands(tmp_path / "dimer.data", v0=v0, settle=SEP))
+    out = run_checks(lmp, 1.5)
+    assert out[1] == 0 and out[13] == DIMER_ENERGY
+    out = run_checks(lmp, 1.0)
+    assert out[1] == 3 and out[2] == pytest.approx(2 * CHECK, abs=DT)
+
+
+@pytest.mark.parametrize("settle,boundary,message", [
+    (SEP, "p f f", "separated yes: the box must not be periodic"),
+    ("vrest 1e-3 etol 1 tmax 5 separated 2", "f f f", "Expected boolean parameter"),
+])
+def test_separated_bad_input_is_named(new_lammps, tmp_path, settle, boundary, message):
+    x = [[0.0, 0.0, 0.0], [3 * tu.D_P, 0.0, 0.0]]
+    lmp = new_lammps()
+    with pytest.raises(Exception, match=re.escape(message)):
+        lmp.commands_string(spheres_commands(tmp_path / "s.data", x, np.zeros((2, 3)),
+                                             settle=settle, boundary=boundary))
+        lmp.command("run 10")
+
+
+def _impact(tmp_path, nprocs, separated):
+    out = tmp_path / f"out_{nprocs}_{separated}"
+    variables = {"fam_root": ROOT, "U": 200, "case": 10, "mts": 4, "mts_torsion": 32,
+                 "mts_ubdamp": 4, "ufloor": 2, "separated": separated, "out": out}
+    proc = run_lmp(ROOT / "inputs" / "impact.in", nprocs=nprocs, variables=variables,
+                   cwd=tmp_path, timeout=600)
+    assert "ERROR" not in proc.stdout, proc.stdout[-3000:]
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_separated_ends_a_shattered_impact_early_with_the_same_events(tmp_path):
+    """Case 10 at 200 m/s shatters the bundled aggregate into singlets that fly off: with
+    separated 1 the run ends long before the settled window, with the same bonds broken and
+    formed, fragments and wall bonds; 2 ranks end on the same step as 1."""
+    full = _impact(tmp_path, 1, 0)
+    short = [_impact(tmp_path, n, 1) for n in (1, 2)]
+    assert full["end_reason"] == 1 and all(s["end_reason"] == 3 for s in short)
+    for key in ("bonds_broken", "bonds_formed", "n_fragments", "wall_bonds_final",
+                "bonds_final"):
+        assert all(s[key] == full[key] for s in short), key
+    assert short[0]["steps"] == short[1]["steps"] < 0.5 * full["steps"]

@@ -145,6 +145,9 @@ SETTINGS: tuple[Setting, ...] = (
        "", lo=0, lo_open=True),
     _s("ufloor", "float", "0", NUMERICS, "end-test thresholds of an impact at max(U, ufloor)",
        "m/s", lo=0),
+    _s("separated", "int", "0", NUMERICS,
+       "1: also end once no bond event can happen (singlets and free dimers flying apart)", "",
+       lo=0, hi=1),
     # ---- outputs
     _s("fam_root", "path", ".", OUTPUT, "repository root (finds inputs/cases/)"),
     _s("out", "path", "out/impact", OUTPUT, "output folder (created)"),

@@ -5,6 +5,8 @@
 
 #include "fix_fam_settle.h"
 
+#include "fam_separation.h"
+
 #include "atom.h"
 #include "comm.h"
 #include "domain.h"
@@ -26,7 +28,7 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
-constexpr int NVECTOR = 13;
+constexpr int NVECTOR = 14;
 // a window is complete when its length reaches the setting within round-off
 constexpr double WINDOW_ROUNDOFF = 1.0e-12;
 }    // namespace
@@ -36,7 +38,7 @@ constexpr double WINDOW_ROUNDOFF = 1.0e-12;
 FixFAMSettle::FixFAMSettle(LAMMPS *lmp, int narg, char **arg) :
     Fix(lmp, narg, arg), topo(nullptr), damp(nullptr), approach(nullptr), wall(nullptr),
     speed(-1.0), ufloor(0.0), check_time(-1.0), window(-1.0), vrest(-1.0), etol(-1.0),
-    tmin(0.0), tmax(-1.0), contact(0.0), wall_z(0.0), started(0), tstart(0.0), mass(0.0), natoms0(0),
+    tmin(0.0), tmax(-1.0), contact(0.0), wall_z(0.0), separated(0), separation(nullptr), started(0), tstart(0.0), mass(0.0), natoms0(0),
     uend(0.0), vmax(0.0), emax(0.0), ke(0.0), next_check(0), events_seen(0), changed(0),
     t_change(0.0), t_window(0.0), d_window(0.0), d_last(0.0), v_last(0.0), t_stop(0.0), nchecks(0),
     reason(RUNNING), forced(0)
@@ -75,6 +77,8 @@ FixFAMSettle::FixFAMSettle(LAMMPS *lmp, int narg, char **arg) :
       tmax = positive(key, val, false);
     } else if (strcmp(key, "contact") == 0) {
       contact = positive(key, val, true);
+    } else if (strcmp(key, "separated") == 0) {
+      separated = utils::logical(FLERR, val, false, lmp);
     } else if (strcmp(key, "approach") == 0) {
       approach_id = val;
     } else if (strcmp(key, "wall") == 0) {
@@ -103,6 +107,13 @@ FixFAMSettle::FixFAMSettle(LAMMPS *lmp, int narg, char **arg) :
   global_freq = 1;
   extvector = 0;
   nevery = 1;    // the event counter is read every step; the test runs every check interval
+}
+
+/* ---------------------------------------------------------------------- */
+
+FixFAMSettle::~FixFAMSettle()
+{
+  delete separation;
 }
 
 /* ---------------------------------------------------------------------- */
@@ -139,6 +150,10 @@ void FixFAMSettle::init()
   }
   if (update->whichflag == 2)
     error->all(FLERR, "Fix fam/settle cannot be used with minimize (it ends dynamics runs)");
+  if (separated) {
+    if (!separation) separation = new FAMSeparation(lmp);
+    separation->init("Fix fam/settle");
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -188,6 +203,8 @@ void FixFAMSettle::end_of_step()
   }
   if (t >= contact + tmax) {
     stop(TMAX);
+  } else if (separated && t >= contact + tmin && separation->proven(groupbit)) {
+    stop(SEPARATED);
   } else if (t - t_window >= window * (1.0 - WINDOW_ROUNDOFF)) {
     d_last = dissipated - d_window;
     if (t >= contact + tmin && d_last <= emax && v_last <= vmax) {
@@ -210,19 +227,21 @@ void FixFAMSettle::post_run()
 }
 
 /* ----------------------------------------------------------------------
-   1 settled (0/1), 2 reason (0 running, 1 settled, 2 tmax), 3 time since
+   1 settled (0/1: criterion met), 2 reason (0 running, 1 settled, 2 tmax,
+   3 separated), 3 time since
    the start, 4 time after contact, 5 time of the last topology change,
    6 start of the current window, 7 dissipation of the last closed window,
    8 largest approach speed at the last check, 9 U = max(speed, ufloor),
    10 speed threshold vrest U, 11 energy threshold etol 1/2 M U^2,
-   12 1/2 M speed^2, 13 number of checks
+   12 1/2 M speed^2, 13 number of checks, 14 why the last separation test
+   failed (FAMSeparation::last_failure(); 0 proven, -1 no test)
 ------------------------------------------------------------------------- */
 
 double FixFAMSettle::compute_vector(int n)
 {
   const double t = started ? (reason == RUNNING ? now() : t_stop) : 0.0;
   switch (n) {
-    case 0: return reason == SETTLED ? 1.0 : 0.0;
+    case 0: return (reason == SETTLED || reason == SEPARATED) ? 1.0 : 0.0;
     case 1: return reason;
     case 2: return t;
     case 3: return t - contact;
@@ -235,6 +254,7 @@ double FixFAMSettle::compute_vector(int n)
     case 10: return emax;
     case 11: return ke;
     case 12: return static_cast<double>(nchecks);
+    case 13: return separation ? separation->last_failure() : -1.0;
     default: return 0.0;
   }
 }
@@ -314,6 +334,12 @@ void FixFAMSettle::stop(int why)
       utils::logmesg(lmp,
                      "Fix fam/settle {}: settled at step {}, t = {:.8g} ({:.8g} after contact; "
                      "last topology change at {:.8g})\n",
+                     id, update->ntimestep, t_stop, t_stop - contact, t_change);
+    else if (why == SEPARATED)
+      utils::logmesg(lmp,
+                     "Fix fam/settle {}: separated at step {}, t = {:.8g} ({:.8g} after contact; "
+                     "last topology change at {:.8g}): singlets and free dimers that can no "
+                     "longer meet each other or the wall\n",
                      id, update->ntimestep, t_stop, t_stop - contact, t_change);
     else
       error->warning(FLERR,

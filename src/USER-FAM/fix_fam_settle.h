@@ -10,8 +10,10 @@
          the wall (-z) faster than vrest * U,
    with U = max(speed, ufloor) and M the group's mass ("approach none":
    no test (c), vrest optional, for free fragments without a wall, as in
-   inputs/collision.in); or once the time
-   after contact reaches tmax.  The test runs every "check" time (rounded
+   inputs/collision.in); with "separated yes" also at any check at which
+   fam_separation.h proves that no bond event can happen any more (the
+   group is singlets and free dimers flying apart and away from the wall);
+   or once the time after contact reaches tmax.  The test runs every "check" time (rounded
    to whole steps of the current dt); a window restarts at the first check
    after a topology change and after every failed test.  Every decision
    uses global quantities only, so all ranks stop on the same step.
@@ -42,6 +44,7 @@ namespace LAMMPS_NS {
 class FixFAMSettle : public Fix {
  public:
   FixFAMSettle(class LAMMPS *, int, char **);
+  ~FixFAMSettle() override;
   int setmask() override;
   void init() override;
   void setup(int) override;
@@ -49,7 +52,7 @@ class FixFAMSettle : public Fix {
   void post_run() override;
   double compute_vector(int) override;
 
-  enum Reason { RUNNING = 0, SETTLED = 1, TMAX = 2 };
+  enum Reason { RUNNING = 0, SETTLED = 1, TMAX = 2, SEPARATED = 3 };
 
  private:
   std::string topo_id, damp_id, approach_id, wall_id;
@@ -59,6 +62,8 @@ class FixFAMSettle : public Fix {
   // settings (time in LAMMPS time units)
   double speed, ufloor, check_time, window, vrest, etol, tmin, tmax, contact;
   double wall_z;             // the wall plane (keyword wall)
+  int separated;             // keyword separated: end when fam_separation.h proves it
+  class FAMSeparation *separation;
 
   // derived at the first set-up
   int started;
