@@ -48,6 +48,8 @@ void FAMSeparation::init(const char *who)
   if (domain->xperiodic || domain->yperiodic || domain->zperiodic)
     error->all(FLERR, "{} separated yes: the box must not be periodic (fragments could meet "
                "through a periodic image)", who);
+  if (atom->molecular != Atom::MOLECULAR || !atom->nspecial)
+    error->all(FLERR, "{} separated yes needs a molecular atom style with special lists", who);
   if (!force->bond || !utils::strmatch(force->bond_style, "^fam"))
     error->all(FLERR, "{} separated yes needs bond_style fam", who);
   int dim = 0;
