@@ -120,3 +120,51 @@ def test_same_events_and_final_state(runs, tag):
     order = np.argsort(data.ids)
     ref_order = np.argsort(ref_data.ids)
     np.testing.assert_allclose(data.x[order], ref_data.x[ref_order], atol=1e-6, rtol=0)
+
+
+# ---------------------------------------------------------------- a wall that never moves
+def wall_and_singlets(tmp_path):
+    """A grid of wall spheres (type 2, at rest) and singlets gliding down onto it along +x:
+    they touch the wall one after another, on both sides of the box's middle."""
+    wall = [(x, y, 0.0) for x in np.arange(-97.5, 98.0, 15.0) for y in (-30.0, 0.0, 30.0)]
+    rng = np.random.default_rng(7)
+    singlets = [(x0, y, tu.R0_WALL + 0.5 + 2.5 * k / 7)
+                for k, (x0, y) in enumerate((x0, y) for x0 in (-70.0, -35.0, -5.0, 25.0)
+                                            for y in (-30.0, 0.0))]
+    x = np.array(singlets + wall, float)
+    x[:len(singlets), :2] += rng.uniform(-2.0, 2.0, (len(singlets), 2))
+    v = np.zeros_like(x)
+    v[:len(singlets), 0] = 30.0
+    v[:len(singlets), 2] = -4.0
+    types = [1] * len(singlets) + [2] * len(wall)
+    f = tmp_path / "wall.data"
+    tu.make_data(f, x, [], types, velocities=v, with_configs=False)
+    return f
+
+
+@pytest.mark.parametrize("nprocs", [1, 2])
+def test_static_cells_follow_reordered_atoms(tmp_path, nprocs):
+    """The own search keeps the cells of the atoms that never move (the wall) between
+    neighbor builds; LAMMPS's spatial sorting (every 10 steps) and migrations between ranks
+    give those atoms other indices as the singlets move.  The own search must find the same
+    wall contacts, on the same steps, as the pair-list search."""
+    data = wall_and_singlets(tmp_path)
+    events = {}
+    for search in ("pairlist", "own"):
+        ev = tmp_path / f"ev_{search}.txt"
+        text = tu.deck(data, boundary="s s s", dt=5e-4, damping="13.37 0.1337 30.0",
+                       topo_args="neighcheck agg" if search == "own" else "")
+        text = text.replace("atom_modify sort 0 0.0", "atom_modify sort 10 8.0")
+        if search == "own":
+            text = tu.without_pair_style(text)
+        text += "\n".join([
+            "variable nf equal f_topo[2]",
+            f'fix ev all print 1 "$(step) ${{nf}}" file {ev} screen no',
+            "run 1500",
+        ]) + "\n"
+        deck = tmp_path / f"in.{search}"
+        deck.write_text(text)
+        run_lmp(deck, nprocs=nprocs, cwd=tmp_path, timeout=300)
+        events[search] = np.loadtxt(ev, comments="#")
+    assert events["pairlist"][-1, 1] >= 4, "too few wall contacts to test"
+    np.testing.assert_array_equal(events["own"], events["pairlist"])

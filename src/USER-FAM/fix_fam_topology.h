@@ -136,8 +136,19 @@ class FixFAMTopology : public Fix {
   // own search (neighcheck): cells of size max(r0) + skin over all owned and ghost atoms
   int ownsearch;                // 1: own cell search (neighcheck and bond creation)
   double cellsize;
-  std::vector<std::pair<unsigned long long, int>> cellatoms;    // (cell key, atom), sorted
-  std::unordered_map<unsigned long long, std::pair<int, int>> cellrange;    // key -> [begin, end)
+  struct CellIndex {
+    std::vector<std::pair<unsigned long long, int>> atoms;    // (cell key, atom), sorted
+    std::unordered_map<unsigned long long, std::pair<int, int>> range;    // key -> [begin, end)
+    void index();                                             // sort atoms, fill range
+  };
+  // the atoms outside the neighcheck group never move: their cells are kept while the same
+  // atoms sit at the same indices and positions (staticatoms, staticx: compared exactly at
+  // every build), the group's are made per build
+  CellIndex movingcells, staticcells;
+  std::vector<std::pair<int, tagint>> staticatoms;    // (index, tag) of the static atoms
+  std::vector<double> staticx;                        // their positions
+  double staticcell = 0.0;                            // the cell size of staticcells
+  bool staticvalid = false;
 
   void init_contacts();
   void build_candidates(bool setup);

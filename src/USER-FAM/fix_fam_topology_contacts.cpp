@@ -40,6 +40,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 using namespace LAMMPS_NS;
 
@@ -280,7 +281,23 @@ int FixFAMTopology::static_bondable()
    searched owned atoms is kept once (smaller tag first); the others as
    found (events are deduplicated across ranks anyway).  Same pairs as the
    pair-list search: all unbonded pairs within r0 + skin that can bond.
+   Two cell indices: the group's atoms, made at every build, and the
+   atoms outside the group (they never move: a wall), kept while the same
+   atoms sit at the same indices and positions (compared exactly).
 ------------------------------------------------------------------------- */
+
+void FixFAMTopology::CellIndex::index()
+{
+  std::sort(atoms.begin(), atoms.end());
+  range.clear();
+  const int n = static_cast<int>(atoms.size());
+  for (int b = 0; b < n;) {
+    int e = b + 1;
+    while (e < n && atoms[e].first == atoms[b].first) e++;
+    range[atoms[b].first] = {b, e};
+    b = e;
+  }
+}
 
 void FixFAMTopology::search_cells(bool all_local)
 {
@@ -297,44 +314,68 @@ void FixFAMTopology::search_cells(bool all_local)
         static_cast<unsigned long long>(iy) * 19349663ULL ^
         static_cast<unsigned long long>(iz) * 83492791ULL;
   };
+  auto cellkey = [&](int i) { return key(cell(x[i][0]), cell(x[i][1]), cell(x[i][2])); };
 
-  cellatoms.resize(nall);
-  for (int i = 0; i < nall; i++)
-    cellatoms[i] = {key(cell(x[i][0]), cell(x[i][1]), cell(x[i][2])), i};
-  std::sort(cellatoms.begin(), cellatoms.end());
-  cellrange.clear();
-  for (int b = 0; b < nall;) {
-    int e = b + 1;
-    while (e < nall && cellatoms[e].first == cellatoms[b].first) e++;
-    cellrange[cellatoms[b].first] = {b, e};
-    b = e;
+  // the static atoms (outside the group) as (index, tag, position): their cell index is
+  // rebuilt only when these change (new ghosts, an exchange, a new run, another cell size)
+  bool same = staticvalid && staticcell == cellsize;
+  size_t ns = 0;
+  movingcells.atoms.clear();
+  for (int i = 0; i < nall; i++) {
+    if (mask[i] & checkbit) {
+      movingcells.atoms.push_back({cellkey(i), i});
+      continue;
+    }
+    if (same) {
+      same = ns < staticatoms.size() && staticatoms[ns].first == i &&
+          staticatoms[ns].second == tag[i] && staticx[3 * ns] == x[i][0] &&
+          staticx[3 * ns + 1] == x[i][1] && staticx[3 * ns + 2] == x[i][2];
+    }
+    ns++;
   }
+  if (!same || ns != staticatoms.size()) {
+    staticatoms.clear();
+    staticx.clear();
+    staticcells.atoms.clear();
+    for (int i = 0; i < nall; i++) {
+      if (mask[i] & checkbit) continue;
+      staticatoms.push_back({i, tag[i]});
+      staticx.insert(staticx.end(), {x[i][0], x[i][1], x[i][2]});
+      staticcells.atoms.push_back({cellkey(i), i});
+    }
+    staticcells.index();
+    staticcell = cellsize;
+    staticvalid = true;
+  }
+  movingcells.index();
 
   int nlast = nlocal;
   if (!all_local && checkgroup == atom->firstgroup) nlast = atom->nfirst;
   for (int i = 0; i < nlast; i++) {
     if (!all_local && !(mask[i] & checkbit)) continue;
     const long long cx = cell(x[i][0]), cy = cell(x[i][1]), cz = cell(x[i][2]);
-    int seen[27], nseen = 0;
-    for (int dx = -1; dx <= 1; dx++)
-      for (int dy = -1; dy <= 1; dy++)
-        for (int dz = -1; dz <= 1; dz++) {
-          auto it = cellrange.find(key(cx + dx, cy + dy, cz + dz));
-          if (it == cellrange.end()) continue;
-          const int b = it->second.first, e = it->second.second;
-          if (std::find(seen, seen + nseen, b) != seen + nseen) continue;    // merged key
-          seen[nseen++] = b;
-          for (int p = b; p < e; p++) {
-            const int j = cellatoms[p].second;
-            if (j == i) continue;
-            if (j < nlocal && (all_local || (mask[j] & checkbit)) && tag[j] < tag[i]) continue;
-            if (!candidate_pair(i, j)) continue;
-            // bonded pairs are no candidates (as in the pair lists, where 1-2 pairs have
-            // weight 0); a pair whose bond breaks is added by add_broken_candidates()
-            if (bonded_to(i, tag[j])) continue;
-            candidates.push_back({i, j, bondtype_of[type[i]][type[j]]});
+    for (const CellIndex *ci : {&movingcells, &staticcells}) {
+      int seen[27], nseen = 0;
+      for (int dx = -1; dx <= 1; dx++)
+        for (int dy = -1; dy <= 1; dy++)
+          for (int dz = -1; dz <= 1; dz++) {
+            auto it = ci->range.find(key(cx + dx, cy + dy, cz + dz));
+            if (it == ci->range.end()) continue;
+            const int b = it->second.first, e = it->second.second;
+            if (std::find(seen, seen + nseen, b) != seen + nseen) continue;    // merged key
+            seen[nseen++] = b;
+            for (int p = b; p < e; p++) {
+              const int j = ci->atoms[p].second;
+              if (j == i) continue;
+              if (j < nlocal && (all_local || (mask[j] & checkbit)) && tag[j] < tag[i]) continue;
+              if (!candidate_pair(i, j)) continue;
+              // bonded pairs are no candidates (as in the pair lists, where 1-2 pairs have
+              // weight 0); a pair whose bond breaks is added by add_broken_candidates()
+              if (bonded_to(i, tag[j])) continue;
+              candidates.push_back({i, j, bondtype_of[type[i]][type[j]]});
+            }
           }
-        }
+    }
   }
 }
 
