@@ -6,7 +6,8 @@
    interaction's tags (64-bit hash, never 0; 0 = unstamped), the exchange and
    restart buffers carry the tags themselves.  Rows are allocated for
    atom->nmax atoms (LAMMPS grows it in chunks of 16384) but initialised only
-   when first touched (init_rows: rows [0, ninit)), so untouched rows cost no
+   when first touched (ensure_row; rowinit per row, also for created atoms and
+   copies), so untouched rows, such as those of a created wall, cost no
    resident memory and no clearing time.  A slot whose key differs
    from the atom's current topology tags was moved or replaced by a command
    that does not know about FAM: its values are treated as unset (and
@@ -41,7 +42,7 @@ constexpr int FixFAMReference::NVAL[];
 /* ---------------------------------------------------------------------- */
 
 FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
-    Fix(lmp, narg, arg), listslot(nullptr), nlost(0), nmax_fix(0), ninit(0)
+    Fix(lmp, narg, arg), listslot(nullptr), nlost(0), nmax_fix(0)
 {
   if (narg != 3) error->all(FLERR, "Illegal fix FAM/REFERENCE command: takes no arguments");
   if (atom->molecular != Atom::MOLECULAR)
@@ -75,7 +76,7 @@ FixFAMReference::FixFAMReference(LAMMPS *lmp, int narg, char **arg) :
   }
   for (int k = 0; k < NKIND; k++) maxslot[k] = FAMKinds::arrays(atom, k).per_atom;
 
-  grow_arrays(atom->nmax);    // rows are initialised on first access (init_rows)
+  grow_arrays(atom->nmax);    // rows are initialised on first access (ensure_row)
   atom->add_callback(Atom::GROW);
   atom->add_callback(Atom::RESTART);
 }
@@ -255,7 +256,7 @@ void FixFAMReference::capture(int kind, int n, const double *values)
     if (i >= nlocal) continue;
     const int m = find_slot(kind, i, tags);
     if (m < 0) continue;
-    if (i >= ninit) init_rows(i + 1);
+    ensure_row(i);
     double *r = &ref[kind][i][m * nv];
     for (int v = 0; v < nv; v++) r[v] = values[v];
     key[kind][i][m] = tag_key(tags, na);
@@ -269,7 +270,7 @@ double *FixFAMReference::slot_ref(int kind, int i, int m)
   if (m < 0 || m >= maxslot[kind] || i < 0 || i >= atom->nmax)
     error->one(FLERR, "Fix FAM/REFERENCE: {} slot {} of atom index {} out of range",
                FAMKinds::NAME[kind], m, i);
-  if (i >= ninit) init_rows(i + 1);
+  ensure_row(i);
   return &ref[kind][i][m * NVAL[kind]];
 }
 
@@ -324,7 +325,7 @@ double *FixFAMReference::find_ref(int kind, const int *atoms)
     if (!FAMKinds::stores(a, force->newton_bond)) continue;
     const int m = find_slot(kind, i, tags);
     if (m < 0) continue;
-    if (i >= ninit) init_rows(i + 1);
+    ensure_row(i);
     const bigint kk = key[kind][i][m];
     if (kk == 0 || kk == tag_key(tags, na)) return &ref[kind][i][m * NVAL[kind]];
     return dummy[kind];
@@ -356,19 +357,13 @@ void FixFAMReference::grow_arrays(int nmax)
     stale[k] = 1;    // cached pointers may have moved
   }
   nmax_fix = nmax;
-  if (ninit > nmax_fix) ninit = nmax_fix;
+  rowinit.resize(nmax, 0);
 }
 
 /* ----------------------------------------------------------------------
-   lazy initialisation: rows [ninit, n) get all values UNSET and keys 0
+   lazy initialisation (ensure_row, fix_fam_reference.h): a row gets all
+   values UNSET and keys 0 when it is first accessed
 ------------------------------------------------------------------------- */
-
-void FixFAMReference::init_rows(int n)
-{
-  if (n > nmax_fix) n = nmax_fix;
-  for (int i = ninit; i < n; i++) clear_row(i);
-  if (n > ninit) ninit = n;
-}
 
 void FixFAMReference::clear_row(int i)
 {
@@ -401,7 +396,9 @@ bigint FixFAMReference::tag_key(const tagint *tags, int na)
 
 void FixFAMReference::copy_arrays(int i, int j, int /*delflag*/)
 {
-  if (i >= ninit || j >= ninit) init_rows((i > j ? i : j) + 1);
+  for (int k = 0; k < NKIND; k++) stale[k] = 1;
+  rowinit[j] = rowinit[i];
+  if (!rowinit[i]) return;    // an uninitialised row copies as one
   for (int k = 0; k < NKIND; k++) {
     if (maxslot[k] <= 0) continue;
     memcpy(ref[k][j], ref[k][i], sizeof(double) * maxslot[k] * NVAL[k]);
@@ -414,10 +411,7 @@ void FixFAMReference::copy_arrays(int i, int j, int /*delflag*/)
 
 void FixFAMReference::set_arrays(int i)
 {
-  if (i >= ninit)
-    init_rows(i + 1);
-  else
-    clear_row(i);
+  rowinit[i] = 0;    // all UNSET, on first access
 }
 
 /* ----------------------------------------------------------------------
@@ -427,7 +421,7 @@ void FixFAMReference::set_arrays(int i)
 
 int FixFAMReference::pack_exchange(int i, double *buf)
 {
-  if (i >= ninit) init_rows(i + 1);
+  ensure_row(i);
   int n = 0;
   for (int k = 0; k < NKIND; k++) {
     int *num, **type;
@@ -458,7 +452,8 @@ int FixFAMReference::pack_exchange(int i, double *buf)
 int FixFAMReference::unpack_exchange(int nlocal, double *buf)
 {
   int n = 0;
-  set_arrays(nlocal);
+  rowinit[nlocal] = 0;
+  ensure_row(nlocal);    // all UNSET now: the buffer's slots are written into it
   for (int k = 0; k < NKIND; k++) {
     const int ns = static_cast<int>(buf[n++]);
     for (int m = 0; m < ns; m++) {
@@ -588,7 +583,8 @@ void FixFAMReference::check_width()
     bigint **nkey = nullptr;
     memory->create(nref, nmax_fix > 0 ? nmax_fix : 1, want_k * nv, "fam/reference:ref");
     memory->create(nkey, nmax_fix > 0 ? nmax_fix : 1, want_k, "fam/reference:key");
-    for (int i = 0; i < ninit; i++) {    // rows >= ninit are initialised on first access
+    for (int i = 0; i < nmax_fix; i++) {    // uninitialised rows are cleared on first access
+      if (!rowinit[i]) continue;
       for (int v = 0; v < want_k * nv; v++)
         nref[i][v] = v < maxslot[k] * nv ? ref[k][i][v] : FAM_UNSET;
       for (int m = 0; m < want_k; m++) nkey[i][m] = m < maxslot[k] ? key[k][i][m] : 0;
@@ -607,7 +603,7 @@ void FixFAMReference::check_width()
 double *FixFAMReference::entry_ref(int kind, int i, int m, const tagint *tags)
 {
   const int nv = NVAL[kind];
-  if (i >= ninit) init_rows(i + 1);
+  ensure_row(i);
   bigint &kk = key[kind][i][m];
   double *r = &ref[kind][i][m * nv];
   const bigint want = tag_key(tags, NATOM[kind]);

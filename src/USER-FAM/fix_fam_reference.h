@@ -166,7 +166,7 @@ class FixFAMReference : public Fix {
   int stale[NKIND];          // 1: rebuild at the next ensure_list()
   int used[NKIND];           // 1: a style reads this kind (cache kept up to date)
   int nmax_fix;              // rows allocated in ref[]/key[]
-  int ninit;                 // rows [0, ninit) initialised; the rest on first access (init_rows)
+  std::vector<char> rowinit; // 1: row initialised; 0: all UNSET on first access (ensure_row)
   bigint ndata_write;        // data file: interactions written (global, counted in init())
   bigint ndata_read;         // data file: lines announced by the header line
   int data_writes(int kind, int i, int m);    // slot m of atom i is written (once per interaction)
@@ -190,7 +190,14 @@ class FixFAMReference : public Fix {
   double *entry_ref(int kind, int i, int m, const tagint *tags);
   void grow_listref(int kind, int nlist);
   void fill_listval(int kind, int nlist);    // listval <- the slots
-  void init_rows(int n);     // initialise rows [ninit, n) (all values UNSET, keys 0)
+  // row i all UNSET with keys 0 unless initialised (lazy: a created wall costs no rows)
+  void ensure_row(int i)
+  {
+    if (!rowinit[i]) {
+      clear_row(i);
+      rowinit[i] = 1;
+    }
+  }
   void clear_row(int i);
   static bigint tag_key(const tagint *tags, int na);
   void check_width();

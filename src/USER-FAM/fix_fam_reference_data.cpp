@@ -155,8 +155,8 @@ void FixFAMReference::write_data_section_pack(int /*mth*/, double **buf)
         for (int a = 0; a < na; a++) tags[a] = at[a][i][m];
         r[0] = k;
         for (int a = 0; a < 4; a++) r[1 + a] = ubuf(tags[a]).d;
-        const bigint kk = i < ninit ? key[k][i][m] : 0;
-        const bool valid = i < ninit && (kk == 0 || kk == tag_key(tags, na));
+        const bigint kk = rowinit[i] ? key[k][i][m] : 0;
+        const bool valid = rowinit[i] && (kk == 0 || kk == tag_key(tags, na));
         for (int v = 0; v < 3; v++)
           r[5 + v] = (valid && v < nv) ? ref[k][i][m * nv + v] : FAM_UNSET;
       }
@@ -271,7 +271,7 @@ void FixFAMReference::apply_pending()
       if (i < 0 || i >= nlocal) continue;
       const int m = find_slot(k, i, d.tags);
       if (m < 0) continue;
-      if (i >= ninit) init_rows(i + 1);
+      ensure_row(i);
       for (int v = 0; v < nv; v++) ref[k][i][m * nv + v] = d.vals[v];
       key[k][i][m] = tag_key(d.tags, na);
       stale[k] = 1;
