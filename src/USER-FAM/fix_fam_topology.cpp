@@ -448,7 +448,15 @@ void FixFAMTopology::post_neighbor()
 {
   build_candidates(false);
   hold_positions();
-  if (partners_valid) recount();    // atoms may have changed rank or index
+  // atoms may have changed rank or index: recount (collective) unless on every rank the same
+  // atoms sit at the same local indices (contrib is kept per index; events update it in place)
+  if (partners_valid) {
+    int changed = !((int) counted.size() == atom->nlocal &&
+                    std::equal(counted.begin(), counted.end(), atom->tag));
+    int any = 0;
+    MPI_Allreduce(&changed, &any, 1, MPI_INT, MPI_MAX, world);
+    if (any) recount();
+  }
   if (step_check_pending) {         // the same on every rank (events are global)
     step_check_pending = 0;
     check_step(false);
@@ -901,6 +909,7 @@ void FixFAMTopology::recount(const std::vector<int> *only)
   if (!only) {
     contrib.assign(nlocal, {0, 0, 0, 0, 0, 0});
     for (bigint &v : locsum) v = 0;
+    counted.assign(tag, tag + nlocal);
   }
   const int nloop = only ? static_cast<int>(only->size()) : nlocal;
   for (int ii = 0; ii < nloop; ii++) {

@@ -229,6 +229,7 @@ class FixFAMTopology : public Fix {
   // indices) or only the given ones (after events: the others did not change)
   void recount(const std::vector<int> *only = nullptr);
   std::vector<std::array<bigint, 6>> contrib;    // per local atom, valid until the next build
+  std::vector<tagint> counted;    // the local atoms (tags by index) contrib was made for
   bigint locsum[6];                               // this rank's sum of contrib
   void set_reference(int kind, int i, int m, const Conf &);
 };
