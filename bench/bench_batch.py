@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common import ROOT, machine, md_table, timing_blocks, write_section
+from common import ROOT, machine, md_table, timing_blocks, write_section, existing_section
 
 GAP_DP = 3.0    # d_p between the footprints of neighbouring copies (the deck's wall margin
                 # is 1.5 d_p on every side: the union's wall is about K single walls)
@@ -92,7 +92,7 @@ def main() -> None:
                     help="simulated ns after contact of every run (the end test is off)")
     ap.add_argument("--repeat", type=int, default=2, help="repetitions, minimum kept")
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--section", default="batch")
+    ap.add_argument("--section", default="batch", type=existing_section())
     ap.add_argument("--no-write", action="store_true", help="print only")
     a = ap.parse_args()
     if a.quick:

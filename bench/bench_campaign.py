@@ -28,7 +28,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import ROOT, machine, md_table, write_section
+from common import ROOT, machine, md_table, write_section, existing_section
 
 
 def sample_config(src: Path, out: Path, name: str, aggregates: int, orientations: int,
@@ -74,7 +74,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2031)
     ap.add_argument("--profile", action="append", default=[], metavar="NAME=PROFILE",
                     help="run NAME with speed profile PROFILE instead of its config's")
-    ap.add_argument("--section", help="rewrite this section of docs/benchmarks.md")
+    ap.add_argument("--section", type=existing_section(),
+                    help="rewrite this section of docs/benchmarks.md (new:NAME adds one)")
     a = ap.parse_args()
     profiles = dict(p.split("=", 1) for p in a.profile)
 

@@ -22,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import ROOT, machine, md_table, timing_blocks, write_section
+from common import ROOT, machine, md_table, timing_blocks, write_section, existing_section
 
 AGG = {1: ROOT / "inputs/aggregates/dp5_df2.2/agg_00.data",
        10: ROOT / "inputs/aggregates/dp20_df2.2/agg_00.data"}
@@ -141,7 +141,8 @@ def main() -> None:
     ap.add_argument("--config", help="take the deck variables per (case, U) from this campaign "
                     "config (deck, case_deck, velocity_deck; e.g. inputs/campaigns/paper.json) "
                     "instead of --deck/--deck-slow")
-    ap.add_argument("--section", default="impact", help="docs/benchmarks.md section to write")
+    ap.add_argument("--section", default="impact", type=existing_section(),
+                    help="docs/benchmarks.md section to write (new:NAME adds one)")
     ap.add_argument("--orient", type=int, default=1, help="orientation seeds per point")
     ap.add_argument("--split", action="store_true", help="also the timing-section split "
                     "(one extra impact per point with a LAMMPS log)")

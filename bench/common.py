@@ -4,6 +4,7 @@ timed tests."""
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import re
@@ -91,6 +92,27 @@ def md_table(header: list[str], rows: list[list]) -> str:
     for r in rows:
         lines.append("| " + " | ".join(str(c) for c in r) + " |")
     return "\n".join(lines)
+
+
+def sections(doc: Path = DOC) -> list[str]:
+    """Names of the blocks <!-- BEGIN name --> ... <!-- END name --> of ``doc``."""
+    text = doc.read_text() if doc.is_file() else ""
+    return [line.split("BEGIN", 1)[1].split("-->")[0].strip()
+            for line in text.splitlines() if line.startswith("<!-- BEGIN ")]
+
+
+def existing_section(doc: Path = DOC):
+    """argparse type of a user-given section name: one that ``doc`` has, or a name prefixed
+    with ``new:`` (a typo would otherwise append a stray section to the document)."""
+    def check(name: str) -> str:
+        if name.startswith("new:"):
+            return name[4:]
+        if name not in sections(doc):
+            raise argparse.ArgumentTypeError(
+                f"{doc.name} has no section '{name}' (it has: {', '.join(sections(doc))}); "
+                f"write 'new:{name}' to add one")
+        return name
+    return check
 
 
 def write_section(name: str, text: str, doc: Path = DOC) -> None:

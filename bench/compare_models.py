@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from common import md_table, write_section
+from common import existing_section, md_table, write_section
 
 
 def _rows(paths):
@@ -73,10 +73,15 @@ def table(rows) -> str:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("stores", nargs="+")
-    ap.add_argument("--write", help="also rewrite this section of --doc")
+    ap.add_argument("--write", help="also rewrite this section of --doc (new:NAME adds one)")
     ap.add_argument("--doc", type=Path, default=Path(__file__).resolve().parents[1] / "docs"
                     / "validation.md")
     args = ap.parse_args()
+    if args.write:
+        try:
+            args.write = existing_section(args.doc)(args.write)
+        except argparse.ArgumentTypeError as exc:
+            ap.error(str(exc))
     text = table(_rows(args.stores))
     print(text)
     if args.write:

@@ -24,7 +24,7 @@ import argparse
 import math
 from collections import defaultdict
 
-from common import md_table, write_section
+from common import md_table, write_section, existing_section
 
 OBS = (("zeta_ratio", "zeta/zeta0"), ("rg_ratio", "Rg/Rg0"), ("n_fragments", "fragments"),
        ("fragmented", "P(fragmented)"), ("unchanged", "P(unchanged)"))
@@ -135,7 +135,8 @@ def main() -> None:
     ap.add_argument("b")
     ap.add_argument("--label-a", default="A")
     ap.add_argument("--label-b", default="B")
-    ap.add_argument("--write", help="rewrite this section of docs/benchmarks.md")
+    ap.add_argument("--write", type=existing_section(),
+                    help="rewrite this section of docs/benchmarks.md (new:NAME adds one)")
     ap.add_argument("--intro", default="", help="text above the tables (with --write)")
     ap.add_argument("--exclude", action="append", default=[], metavar="CASES@U_MIN",
                     help="leave out these cases at U >= U_MIN, e.g. 1,2,3@100")
