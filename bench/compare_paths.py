@@ -7,9 +7,9 @@ orientation seed).  Per (case, U) and pooled over all velocities of a case it re
 zeta/zeta_0, <R_g>/<R_g0>-style fragment R_g ratio, fragment count and the fragmented and
 unchanged shares (and, outside "max abs z", the wall-bond and formed-bond counts): the mean
 of each run, the mean paired difference and its standard error, and
-z = difference / standard error.  Chaotic impacts decorrelate individual outcomes, so the
-paired differences are noise of the size of the outcome spread; a systematic effect shows
-as |z| well above 2 in the pooled rows.  CPU time per impact is reported too.
+z = difference / standard error (0 for differences below 1e-6 relative: round-off).
+Chaotic impacts decorrelate individual outcomes, so the paired differences are noise of the
+size of the outcome spread; a systematic effect shows as |z| well above 2 in the pooled rows.  CPU time per impact is reported too.
 
     python bench/compare_paths.py A.sqlite B.sqlite [--label-a default --label-b fast]
     python bench/compare_paths.py A1.sqlite,A2.sqlite B1.sqlite,B2.sqlite   # several per side
@@ -84,6 +84,13 @@ def _stats(pairs: list[tuple[dict, dict]], key: str) -> tuple[float, float, floa
     return sum(a) / n, sum(b) / n, md, se
 
 
+def _resolution(ma: float, mb: float) -> float:
+    """Mean differences below this are round-off, not effects (z = 0): trajectories that
+    agree to 1e-6 relative (e.g. two builds of the same code) would otherwise give |z| of 1-2
+    from differences of 1e-7 with standard errors of the same size."""
+    return 1e-6 * max(1.0, abs(ma), abs(mb))
+
+
 def _excluded(key: tuple, exclude: list[tuple[set, float]]) -> bool:
     return any(key[0] in cases and key[1] >= u_min for cases, u_min in exclude)
 
@@ -116,7 +123,7 @@ def compare(path_a: str, path_b: str, exclude: list[tuple[set, float]] = ()
         worst = 0.0
         for key, _name in OBS + EXTRA:
             ma, mb, md, se = _stats(pairs, key)
-            z = md / se if se and se > 0 else 0.0
+            z = md / se if se and se > 0 and abs(md) > _resolution(ma, mb) else 0.0
             if (key, _name) in OBS:
                 worst = max(worst, abs(z))
             line += [f"{ma:.3f}", f"{mb:.3f}", f"{md:+.3f} ± {se:.3f}"]
