@@ -9,7 +9,8 @@ unchanged shares (and, outside "max abs z", the wall-bond and formed-bond counts
 of each run, the mean paired difference and its standard error, and
 z = difference / standard error (0 for differences below 1e-6 relative: round-off).
 Chaotic impacts decorrelate individual outcomes, so the paired differences are noise of the
-size of the outcome spread; a systematic effect shows as |z| well above 2 in the pooled rows.  CPU time per impact is reported too.
+size of the outcome spread; a systematic effect shows as |z| well above 2 in the pooled
+rows.  CPU time per impact is reported too.
 
     python bench/compare_paths.py A.sqlite B.sqlite [--label-a default --label-b fast]
     python bench/compare_paths.py A1.sqlite,A2.sqlite B1.sqlite,B2.sqlite   # several per side
