@@ -15,6 +15,25 @@ sys.path.insert(0, str(ROOT / "python"))
 from fam import lmp as famlmp  # noqa: E402
 
 
+def newer_sources(plugin: Path) -> list[str]:
+    """The plugin's sources (src/USER-FAM, CMakeLists.txt) changed after ``plugin`` was
+    built: the tests would check the old code."""
+    if not plugin.is_file():
+        return []
+    built = plugin.stat().st_mtime
+    sources = [ROOT / "CMakeLists.txt", *sorted((ROOT / "src" / "USER-FAM").iterdir())]
+    return [str(f.relative_to(ROOT)) for f in sources if f.is_file() and f.stat().st_mtime > built]
+
+
+def pytest_configure(config) -> None:
+    stale = newer_sources(famlmp.plugin_path())
+    if stale:
+        raise pytest.UsageError(
+            f"the FAM plugin {famlmp.plugin_path()} is older than {', '.join(stale[:3])}"
+            f"{' ...' if len(stale) > 3 else ''}: rebuild it first (bash tools/bootstrap.sh; "
+            "for the Open MPI route bash tools/openmpi_route.sh)")
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import newer_sources
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,6 +47,10 @@ WHEEL_PY = WHEEL / "bin" / "python"
 WHEEL_PLUGIN = WHEEL / "lib" / "fam-plugins" / "famplugin.so"
 
 _missing = [str(p) for p in (ROUTE_PY, ROUTE_LMP, ROUTE_MPIRUN, ROUTE_PLUGIN) if not p.exists()]
+_stale = newer_sources(ROUTE_PLUGIN)
+if _stale and not _missing:
+    raise RuntimeError(f"the Open MPI route's plugin {ROUTE_PLUGIN} is older than "
+                       f"{', '.join(_stale[:3])}: rebuild it (bash tools/openmpi_route.sh)")
 if _missing and os.environ.get("FAM_REQUIRE_ROUTE"):   # set by .ci/run after building it
     raise RuntimeError(f"FAM_REQUIRE_ROUTE is set but the Open MPI route is missing: {_missing}")
 pytestmark = pytest.mark.skipif(
