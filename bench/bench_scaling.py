@@ -24,7 +24,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -115,8 +117,14 @@ def run_impact(agg: Path, ranks: int, U: float, tmax: float, case: int = 10) -> 
         cmd += ["-var", k, str(v)]
     if ranks > 1:
         cmd = [str(mpirun_binary()), "-np", str(ranks)] + cmd
-    subprocess.run(cmd, cwd=work, env=subprocess_env(), check=False,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # the largest resident set of any rank: a child Python runs the command and reports
+    # RUSAGE_CHILDREN (max over all processes it waited for, transitively: mpirun's ranks)
+    probe = ("import resource, subprocess, sys; subprocess.run(sys.argv[1:], "
+             "stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL); "
+             "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
+    out = subprocess.run([sys.executable, "-c", probe] + cmd, cwd=work, env=subprocess_env(),
+                         check=False, capture_output=True, text=True)
+    rss_mb = int(out.stdout.split()[-1]) / 1024 if out.stdout.split() else float("nan")
     blocks = [b for b in timing_blocks(work / "log.lammps") if b["steps"] > 0]
     summary = work / "out" / "summary.json"
     if not blocks or not summary.is_file():
@@ -127,7 +135,17 @@ def run_impact(agg: Path, ranks: int, U: float, tmax: float, case: int = 10) -> 
               for line in (work / "out" / "events.txt").read_text().splitlines()
               if line.strip() and not line.startswith("#")]
     return {"loop": b["loop"], "steps": b["steps"], "cpu_frac": b.get("cpu_frac", 1.0),
-            "n": d["n_particles"], "n_wall": d["n_wall"], "events": events, "work": str(work)}
+            "n": d["n_particles"], "n_wall": d["n_wall"], "events": events, "work": str(work),
+            "rss_mb": rss_mb, "lammps_mb": _lammps_memory(work / "log.lammps")}
+
+
+def _lammps_memory(log: Path) -> float:
+    """LAMMPS's own count of allocated memory per rank (the largest "Per MPI rank memory
+    allocation" max of the log), MB: what it allocated, not what is resident."""
+    vals = [float(m.group(1)) for m in re.finditer(
+        r"Per MPI rank memory allocation \(min/avg/max\) = [0-9.]+ \| [0-9.]+ \| ([0-9.]+)",
+        log.read_text())]
+    return max(vals) if vals else float("nan")
 
 
 def main_impact(a) -> None:
@@ -150,11 +168,13 @@ def main_impact(a) -> None:
             rows.append([best["n"], best["n_wall"], r, best["steps"], len(best["events"]), same,
                          f"{best['loop']:.2f}", f"{per:.3f}",
                          f"{per * best['cpu_frac'] * r:.3f}",
-                         f"{ref['loop'] / best['loop']:.2f}", f"{os.getloadavg()[0]:.1f}"])
+                         f"{ref['loop'] / best['loop']:.2f}", f"{best['rss_mb']:.0f}",
+                         f"{best['lammps_mb']:.0f}", f"{os.getloadavg()[0]:.1f}"])
             print(rows[-1], flush=True)
     table = md_table(["N", "wall atoms", "ranks", "steps", "bond events", "events = 1 rank",
                       "loop (s)", "wall us/(particle step)", "CPU us/(particle step)",
-                      "speed-up (loop 1 rank / loop)", "load (1 min)"], rows)
+                      "speed-up (loop 1 rank / loop)", "max RSS per rank (MB)",
+                      "LAMMPS's memory count per rank (MB)", "load (1 min)"], rows)
     print(table)
     text = (f"### 3b. Whole impacts: inputs/impact.in vs N and MPI ranks (case 10, U = {a.U:g} "
             f"m/s, tmax {a.tmax:g} ns)\n\nMachine: {mach}.\n\nCommand: `python "
@@ -163,7 +183,8 @@ def main_impact(a) -> None:
             "(lmp binary, `mpirun -np R`, loop time of the deck's run, best of "
             f"{a.repeat}; per particle step = per aggregate particle: the wall does not move; "
             "events = the deck's events.txt, step, atoms, type and kind of every bond "
-            "event, compared with 1 rank).\n\n" + table + "\n")
+            "event, compared with 1 rank; max RSS = the largest resident set of any rank, "
+            "against LAMMPS's own count of what it allocated).\n\n" + table + "\n")
     if not a.quick and not a.no_write:
         write_section("scaling-impact", text)
 
