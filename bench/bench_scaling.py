@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -89,7 +90,6 @@ def run_one(files, steps: int, ranks: int, neigh: str = "bin", temp: float = 300
     if len(blocks) < 2:
         raise RuntimeError(f"scaling run failed in {work}")
     b = blocks[-1]
-    b["work"] = str(work)
     # topology events (bonds broken + formed) during the timed run, from its thermo rows
     rows = []
     for line in (work / "log.lammps").read_text().splitlines():
@@ -99,6 +99,7 @@ def run_one(files, steps: int, ranks: int, neigh: str = "bin", temp: float = 300
     start = [r for r in rows if r[0] == 10.0]      # first row of the timed run (step 10)
     b["events"] = (int(rows[-1][3] + rows[-1][4] - start[-1][3] - start[-1][4])
                    if rows and start else -1)
+    shutil.rmtree(work, ignore_errors=True)        # kept only when the run failed
     return b
 
 
@@ -134,16 +135,19 @@ def run_impact(agg: Path, ranks: int, U: float, tmax: float, case: int = 10) -> 
     events = [tuple(line.split()[i] for i in (0, 2, 3, 4, 5))
               for line in (work / "out" / "events.txt").read_text().splitlines()
               if line.strip() and not line.startswith("#")]
-    return {"loop": b["loop"], "steps": b["steps"], "cpu_frac": b.get("cpu_frac", 1.0),
-            "n": d["n_particles"], "n_wall": d["n_wall"], "events": events, "work": str(work),
+    res = {"loop": b["loop"], "steps": b["steps"], "cpu_frac": b.get("cpu_frac", 1.0),
+            "n": d["n_particles"], "n_wall": d["n_wall"], "events": events,
             "rss_mb": rss_mb, "lammps_mb": _lammps_memory(work / "log.lammps")}
+    shutil.rmtree(work, ignore_errors=True)        # kept only when the run failed
+    return res
 
 
 def _lammps_memory(log: Path) -> float:
     """LAMMPS's own count of allocated memory per rank (the largest "Per MPI rank memory
     allocation" max of the log), MB: what it allocated, not what is resident."""
     vals = [float(m.group(1)) for m in re.finditer(
-        r"Per MPI rank memory allocation \(min/avg/max\) = [0-9.]+ \| [0-9.]+ \| ([0-9.]+)",
+        r"Per MPI rank memory allocation \(min/avg/max\) = [0-9.eE+]+ \| [0-9.eE+]+ \| "
+        r"([0-9.eE+]+)",
         log.read_text())]
     return max(vals) if vals else float("nan")
 
