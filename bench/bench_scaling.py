@@ -1,15 +1,16 @@
 """Time per step against N (40 to 1e5 particles) and MPI ranks (1, 2) (benchmark).
 
-A free aggregate (no wall: the impact deck's wall for N = 1e5 would hold ~2e6 wall spheres)
-with everything an impact step does: bond/angle/dihedral/improper_style fam (case 10),
+A free aggregate (no wall; `--impact` below runs the deck with its wall) with everything an impact step does: bond/angle/dihedral/improper_style fam (case 10),
 fix fam/topology (breaking + contact search), fix fam/damping, fix nve, the deck's neighbor
 and comm settings; random internal velocities (300 K, ~1 m/s) so the aggregate vibrates.
 Runs the `lmp` binary (`mpirun -np R` for R ranks), parses the LAMMPS timing breakdown, and
 reports us/step and us/(particle step).  N = 40 is inputs/aggregates/default.data; larger N
-are `fam generate --topology` aggregates; 1e5 is 10 disjoint copies of the 1e4 aggregate
-(`read_data ... add append shift`) unless --gen100k.
+are `fam generate --topology` aggregates (cached); 1e5 is 10 disjoint copies of the 1e4
+aggregate (`read_data ... add append shift`) unless --gen100k (one generated 1e5 aggregate,
+about 4 min to generate on 2026-12-22).  Each timed run is `--work` particle-steps (default
+4e7: 400 steps at 1e5; shorter runs at 1e5 are dominated by their first steps' noise).
 
-    python bench/bench_scaling.py                 # N = 40, 1e3, 1e4, 1e5 x ranks 1, 2
+    python bench/bench_scaling.py --gen100k       # N = 40, 1e3, 1e4, 1e5 x ranks 1, 2
     python bench/bench_scaling.py --quick         # N = 40, 1e3, 1 rank, no docs
 
 `--impact` times whole impacts instead: inputs/impact.in (with its wall, fix fam/settle and
@@ -197,7 +198,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[40, 1000, 10000, 100000])
     ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--work", type=float, default=4e6,
+    ap.add_argument("--work", type=float, default=4e7,
                     help="particle-steps per timed run (steps = max(20, work/N))")
     ap.add_argument("--repeat", type=int, default=2, help="repetitions, minimum kept")
     ap.add_argument("--gen100k", action="store_true",
@@ -260,9 +261,12 @@ def main() -> None:
     text = (f"{title}: time per step vs N and MPI ranks (free aggregate, case 10 "
             f"styles + fam/topology + fam/damping + nve, `neighbor 4 {a.neigh}`, "
             f"{'internal motion ' + format(a.temp, 'g') + ' K' if a.temp > 0 else 'static: no motion, no topology events'})\n\n"
-            f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py --temp {a.temp:g}` "
+            f"Machine: {mach}.\n\nCommand: `python bench/bench_scaling.py --temp {a.temp:g}"
+            f"{' --gen100k' if a.gen100k else ''} --work {a.work:g}` "
             f"(lmp binary, `mpirun -np R`, loop time of the timed run, best of {a.repeat}; "
-            f"1e5 = 10 disjoint copies of the 1e4 aggregate).\n\n{table}\n")
+            + ("1e5 = one generated aggregate of 10^5 particles"
+               if a.gen100k else "1e5 = 10 disjoint copies of the 1e4 aggregate")
+            + f").\n\n{table}\n")
     if (not a.quick or a.write) and not a.no_write:
         write_section(f"scaling-{a.neigh}-T{a.temp:g}", text)
 

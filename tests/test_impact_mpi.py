@@ -32,3 +32,28 @@ def test_fragmenting_impact_same_bonds_on_one_and_two_ranks(tmp_path, newton):
         finals[nprocs] = _final_bonds(out)
     assert len(finals[1]) < 39            # the impact broke bonds
     assert finals[1] == finals[2]
+
+
+
+def test_several_ranks_share_the_aggregate(tmp_path):
+    """With several ranks the deck keeps the sub-domains cut to share the aggregate's atoms
+    (fix balance, the wall weighing 1/1000): after the impact the weighted imbalance is small,
+    where the cut of the aggregate file's box leaves it far from even."""
+    import re
+
+    for nprocs in (1, 2):
+        wrapper = tmp_path / f"wrap{nprocs}.in"
+        wrapper.write_text(f"include {ROOT}/inputs/impact.in\n"
+                           'if "$(is_defined(fix,fam_bal))" then '
+                           '"print \'BALANCE $(f_fam_bal) $(f_fam_bal[3])\'" '
+                           'else "print \'BALANCE none\'"\n')
+        proc = run_lmp(wrapper, nprocs=nprocs, cwd=ROOT, timeout=600,
+                       variables={"U": 20, "out": tmp_path / f"np{nprocs}", "fam_root": ROOT,
+                                  "write_files": 0})
+        found = re.findall(r"^BALANCE (.*)$", proc.stdout, flags=re.M)
+        assert found, proc.stdout[-2000:]
+        if nprocs == 1:
+            assert found[-1] == "none"             # one rank: nothing to balance
+        else:
+            now, _before = map(float, found[-1].split())
+            assert now <= 1.1, found
