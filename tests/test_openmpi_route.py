@@ -47,15 +47,17 @@ WHEEL_PY = WHEEL / "bin" / "python"
 WHEEL_PLUGIN = WHEEL / "lib" / "fam-plugins" / "famplugin.so"
 
 _missing = [str(p) for p in (ROUTE_PY, ROUTE_LMP, ROUTE_MPIRUN, ROUTE_PLUGIN) if not p.exists()]
-_stale = newer_sources(ROUTE_PLUGIN)
-if _stale and not _missing:
-    raise RuntimeError(f"the Open MPI route's plugin {ROUTE_PLUGIN} is older than "
-                       f"{', '.join(_stale[:3])}: rebuild it (bash tools/openmpi_route.sh)")
+# a route plugin older than these sources was built from other code (an earlier checkout):
+# not built for this one
+_stale = [] if _missing else newer_sources(ROUTE_PLUGIN)
+if _stale:
+    _missing = [f"{ROUTE_PLUGIN} built before {', '.join(_stale[:3])} changed"]
 if _missing and os.environ.get("FAM_REQUIRE_ROUTE"):   # set by .ci/run after building it
-    raise RuntimeError(f"FAM_REQUIRE_ROUTE is set but the Open MPI route is missing: {_missing}")
+    raise RuntimeError(f"FAM_REQUIRE_ROUTE is set but the Open MPI route is not built for "
+                       f"these sources: {_missing}; run bash tools/openmpi_route.sh")
 pytestmark = pytest.mark.skipif(
     bool(_missing),
-    reason=f"Open MPI route not built ({', '.join(_missing)} missing): run "
+    reason=f"Open MPI route not built for these sources ({'; '.join(_missing)}): run "
            "`bash tools/openmpi_route.sh` or set FAM_OPENMPI_ENV")
 needs_wheel = pytest.mark.skipif(
     not (WHEEL_PY.exists() and WHEEL_PLUGIN.exists()),
