@@ -189,7 +189,9 @@ def main() -> None:
     if a.config:
         from fam.campaign.config import CampaignConfig
 
-        cfg = CampaignConfig.load(a.config)
+        # like the other paths of these scripts: from the repository root or bench/
+        path = Path(a.config) if Path(a.config).exists() else ROOT / a.config
+        cfg = CampaignConfig.load(path)
     rows, per_case, per_case_cpu = [], {}, {}
     for case in a.cases:
         for U in a.speeds:
