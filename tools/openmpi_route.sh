@@ -281,6 +281,9 @@ if ! stamp_ok "$plug_stamp" "$plug_want" || [ ! -f "$ENVDIR/lib/fam-plugins/famp
   mv -f "$ENVDIR/lib/fam-plugins/famplugin.so.tmp" "$ENVDIR/lib/fam-plugins/famplugin.so"
   echo "$plug_want" > "$plug_stamp"
 fi
+# its time stamp says "current for these sources" (the tests refuse a plugin older than them):
+# a fresh checkout of the same sources finds the cached build and only renews the stamp
+touch "$ENVDIR/lib/fam-plugins/famplugin.so"
 
 # ---------------------------------------------------------------- 6. optional: FAM built in
 if [ "${FAM_BUILTIN:-0}" = 1 ]; then
