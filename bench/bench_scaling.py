@@ -8,7 +8,7 @@ reports us/step and us/(particle step).  N = 40 is inputs/aggregates/default.dat
 are `fam generate --topology` aggregates (cached); 1e5 is 10 disjoint copies of the 1e4
 aggregate (`read_data ... add append shift`) unless --gen100k (one generated 1e5 aggregate,
 about 4 min to generate on 2026-12-22).  Each timed run is `--work` particle-steps (default
-4e7: 400 steps at 1e5; shorter runs at 1e5 are dominated by their first steps' noise).
+4e7: 400 steps at 1e5; shorter runs at 1e5 vary more between repetitions).
 
     python bench/bench_scaling.py --gen100k       # N = 40, 1e3, 1e4, 1e5 x ranks 1, 2
     python bench/bench_scaling.py --quick         # N = 40, 1e3, 1 rank, no docs
