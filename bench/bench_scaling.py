@@ -1,6 +1,7 @@
 """Time per step against N (40 to 1e5 particles) and MPI ranks (1, 2) (benchmark).
 
-A free aggregate (no wall; `--impact` below runs the deck with its wall) with everything an impact step does: bond/angle/dihedral/improper_style fam (case 10),
+A free aggregate (no wall; `--impact` below runs the deck with its wall) with everything an
+impact step does: bond/angle/dihedral/improper_style fam (case 10),
 fix fam/topology (breaking + contact search), fix fam/damping, fix nve, the deck's neighbor
 and comm settings; random internal velocities (300 K, ~1 m/s) so the aggregate vibrates.
 Runs the `lmp` binary (`mpirun -np R` for R ranks), parses the LAMMPS timing breakdown, and

@@ -7,6 +7,8 @@ on ranks that had ghost atoms, which hangs or corrupts messages as soon as one r
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from conftest import ROOT, run_lmp
@@ -34,13 +36,10 @@ def test_fragmenting_impact_same_bonds_on_one_and_two_ranks(tmp_path, newton):
     assert finals[1] == finals[2]
 
 
-
 def test_several_ranks_share_the_aggregate(tmp_path):
     """With several ranks the deck keeps the sub-domains cut to share the aggregate's atoms
-    (fix balance, the wall weighing 1/1000): after the impact the weighted imbalance is small,
-    where the cut of the aggregate file's box leaves it far from even."""
-    import re
-
+    (fix balance, the wall weighing 1/1000): defined on 2 ranks, where it leaves a small
+    weighted imbalance, and not on 1."""
     for nprocs in (1, 2):
         wrapper = tmp_path / f"wrap{nprocs}.in"
         wrapper.write_text(f"include {ROOT}/inputs/impact.in\n"

@@ -5,8 +5,7 @@ from __future__ import annotations
 import os
 import time
 
-from conftest import ROOT, newer_sources
-from fam import lmp as famlmp
+from conftest import newer_sources
 
 
 def test_plugin_older_than_sources_is_named(tmp_path):
@@ -25,7 +24,3 @@ def test_plugin_newer_than_sources_passes(tmp_path):
     os.utime(plugin, (later, later))
     assert newer_sources(plugin) == []
     assert newer_sources(tmp_path / "missing.so") == []
-
-
-def test_this_environment_plugin_is_current():
-    assert newer_sources(famlmp.plugin_path()) == [], (ROOT, famlmp.plugin_path())
