@@ -262,3 +262,41 @@ def test_analysis_returns_exactly_the_observables_table(root):
     assert set(row) == {o.name for o in observables.COLUMNS if o.source != "fix topo"}
     # the docs show the table as generated, not a copy that can drift
     assert observables.markdown_table() in (root / "docs" / "campaign.md").read_text()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 300), st.floats(0.0, 0.05), st.integers(0, 2**31 - 1))
+def test_fragment_labels_union_find_equals_sparse_search(n, p, seed):
+    # small graphs are labelled by union-find, large ones by scipy: the labels must agree
+    import fam.geometry as geometry
+
+    rng = np.random.default_rng(seed)
+    m = rng.binomial(n * (n - 1) // 2, p) if n > 1 else 0
+    pairs = rng.integers(0, n, size=(m, 2))
+    small = geometry.component_labels(n, pairs) if n <= geometry.SMALL_GRAPH else None
+    saved = geometry.SMALL_GRAPH
+    try:
+        geometry.SMALL_GRAPH = -1                     # force the sparse search
+        sparse = geometry.component_labels(n, pairs)
+        geometry.SMALL_GRAPH = n                      # force union-find
+        uf = geometry.component_labels(n, pairs)
+    finally:
+        geometry.SMALL_GRAPH = saved
+    assert np.array_equal(uf, sparse)
+    if small is not None:
+        assert np.array_equal(small, sparse)
+
+
+def test_split_bonds_sorts_pairs_and_names_the_bad_bond():
+    from fam.analysis.fragments import split_bonds
+
+    ids = np.array([7, 3, 9, 5])
+    wall = np.array([False, False, True, True])
+    agg, walls = split_bonds([(1, 7, 3), (0, 3, 9), (2, 9, 7), (1, 3, 7)], ids, wall)
+    assert agg == {(3, 7)} and walls == {(7, 9)}        # type 0 dropped, duplicates merged
+    with pytest.raises(ValueError, match="bond 3-4 names an atom"):
+        split_bonds([(1, 7, 3), (1, 3, 4), (1, 3, 3)], ids, wall)
+    with pytest.raises(ValueError, match="self-bond on atom 3"):
+        split_bonds([(1, 7, 3), (1, 3, 3), (1, 9, 5)], ids, wall)
+    with pytest.raises(ValueError, match="wall-wall bond 9-5"):
+        split_bonds([(1, 9, 5), (1, 3, 3)], ids, wall)

@@ -118,6 +118,11 @@ def mass_radius_of_gyration(x: np.ndarray, diameters, rho=1.0, own: bool = False
     return float(np.sqrt(rg2))
 
 
+#: graphs up to this many nodes are labelled by union-find in Python (faster than scipy's
+#: sparse set-up there); the labels do not depend on the method
+SMALL_GRAPH = 256
+
+
 def component_labels(n: int, pairs: np.ndarray) -> np.ndarray:
     """Connected-component label of each of ``n`` nodes given index pairs (graph edges).
 
@@ -135,8 +140,25 @@ def component_labels(n: int, pairs: np.ndarray) -> np.ndarray:
         smallest member index (deterministic).
     """
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
-    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
-    ncomp, lab = _cc(g, directed=False)
+    if n <= SMALL_GRAPH:        # union-find: scipy's sparse set-up costs more at this size
+        parent = list(range(n))
+
+        def root(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        for a, b in pairs.tolist():
+            ra, rb = root(a), root(b)
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+        roots = np.array([root(i) for i in range(n)], dtype=np.int64)
+        _u, lab = np.unique(roots, return_inverse=True)
+        ncomp = len(_u)
+    else:
+        g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+        ncomp, lab = _cc(g, directed=False)
     sizes = np.bincount(lab, minlength=ncomp)
     first = np.full(ncomp, n)
     np.minimum.at(first, lab, np.arange(n))

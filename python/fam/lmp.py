@@ -85,8 +85,8 @@ def clear_all(lmp) -> None:
     take effect again (``clear`` keeps variables, and an index variable is never redefined,
     so a setting of the previous impact would win)."""
     lmp.command("clear")
-    for name in list(lmp.available_ids("variable")):
-        lmp.command(f"variable {name} delete")
+    # one call for all of them (the per-call overhead of the Python module is most of the cost)
+    lmp.commands_list([f"variable {name} delete" for name in lmp.available_ids("variable")])
 
 
 FAM_STYLES = (("bond", "fam"), ("angle", "fam"), ("dihedral", "fam"), ("improper", "fam"),

@@ -147,7 +147,10 @@ class FixFAMTopology : public Fix {
   CellIndex movingcells, staticcells;
   std::vector<std::pair<int, tagint>> staticatoms;    // (index, tag) of the static atoms
   std::vector<double> staticx;                        // their positions
-  double staticcell = 0.0;                            // the cell size of staticcells
+  double staticcell = 0.0;     // the cell size of staticcells: the longest candidate cutoff
+                               // of a pair with a static atom (cellsize if there is none)
+  double staticskin = 0.0;     // the skin staticcell was made for
+  double staticlo[3] = {0.0, 0.0, 0.0}, statichi[3] = {0.0, 0.0, 0.0};    // their bounding box
   bool staticvalid = false;
 
   void init_contacts();

@@ -307,23 +307,25 @@ void FixFAMTopology::search_cells(bool all_local)
   tagint *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const int nall = nlocal + atom->nghost;
-  const double inv = 1.0 / cellsize;
-  auto cell = [inv](double c) { return static_cast<long long>(std::floor(c * inv)); };
+  auto cell = [](double c, double inv) { return static_cast<long long>(std::floor(c * inv)); };
   auto key = [](long long ix, long long iy, long long iz) {
     return static_cast<unsigned long long>(ix) * 73856093ULL ^
         static_cast<unsigned long long>(iy) * 19349663ULL ^
         static_cast<unsigned long long>(iz) * 83492791ULL;
   };
-  auto cellkey = [&](int i) { return key(cell(x[i][0]), cell(x[i][1]), cell(x[i][2])); };
+  const double inv = 1.0 / cellsize;
+  auto cellkey = [&](int i, double cinv) {
+    return key(cell(x[i][0], cinv), cell(x[i][1], cinv), cell(x[i][2], cinv));
+  };
 
   // the static atoms (outside the group) as (index, tag, position): their cell index is
-  // rebuilt only when these change (new ghosts, an exchange, a new run, another cell size)
-  bool same = staticvalid && staticcell == cellsize;
+  // rebuilt only when these change (new ghosts, an exchange, a new run, another skin)
+  bool same = staticvalid && staticskin == neighbor->skin;
   size_t ns = 0;
   movingcells.atoms.clear();
   for (int i = 0; i < nall; i++) {
     if (mask[i] & checkbit) {
-      movingcells.atoms.push_back({cellkey(i), i});
+      movingcells.atoms.push_back({cellkey(i, inv), i});
       continue;
     }
     if (same) {
@@ -337,24 +339,52 @@ void FixFAMTopology::search_cells(bool all_local)
     staticatoms.clear();
     staticx.clear();
     staticcells.atoms.clear();
+    // their cells are as large as the longest cutoff of a pair with one of them (a wall
+    // sphere bonds at a shorter r0 than two aggregate spheres), at most cellsize
+    std::vector<char> present(atom->ntypes + 1, 0);
+    for (int d = 0; d < 3; d++) {
+      staticlo[d] = INFINITY;
+      statichi[d] = -INFINITY;
+    }
     for (int i = 0; i < nall; i++) {
       if (mask[i] & checkbit) continue;
       staticatoms.push_back({i, tag[i]});
       staticx.insert(staticx.end(), {x[i][0], x[i][1], x[i][2]});
-      staticcells.atoms.push_back({cellkey(i), i});
+      present[type[i]] = 1;
+      for (int d = 0; d < 3; d++) {
+        staticlo[d] = std::min(staticlo[d], x[i][d]);
+        statichi[d] = std::max(statichi[d], x[i][d]);
+      }
     }
+    double cutsq = 0.0;
+    for (int b = 1; b <= atom->ntypes; b++)
+      if (present[b])
+        for (int a = 1; a <= atom->ntypes; a++) cutsq = std::max(cutsq, candcutsq[a][b]);
+    staticcell = cutsq > 0.0 ? std::min(std::sqrt(cutsq), cellsize) : cellsize;
+    const double sinv = 1.0 / staticcell;
+    for (const auto &sa : staticatoms)
+      staticcells.atoms.push_back({cellkey(sa.first, sinv), sa.first});
     staticcells.index();
-    staticcell = cellsize;
+    staticskin = neighbor->skin;
     staticvalid = true;
   }
   movingcells.index();
+  const double sinv = 1.0 / staticcell;
 
   int nlast = nlocal;
   if (!all_local && checkgroup == atom->firstgroup) nlast = atom->nfirst;
   for (int i = 0; i < nlast; i++) {
     if (!all_local && !(mask[i] & checkbit)) continue;
-    const long long cx = cell(x[i][0]), cy = cell(x[i][1]), cz = cell(x[i][2]);
+    // the static atoms within reach lie in the box around them grown by staticcell
+    bool nearstatic = !staticatoms.empty();
+    for (int d = 0; d < 3 && nearstatic; d++)
+      nearstatic = x[i][d] >= staticlo[d] - staticcell && x[i][d] <= statichi[d] + staticcell;
     for (const CellIndex *ci : {&movingcells, &staticcells}) {
+      const bool isstatic = ci == &staticcells;
+      if (isstatic && !nearstatic) continue;
+      const double cinv = isstatic ? sinv : inv;
+      const long long cx = cell(x[i][0], cinv), cy = cell(x[i][1], cinv),
+                      cz = cell(x[i][2], cinv);
       int seen[27], nseen = 0;
       for (int dx = -1; dx <= 1; dx++)
         for (int dy = -1; dy <= 1; dy++)

@@ -104,21 +104,29 @@ def split_bonds(bonds, ids: np.ndarray, is_wall: np.ndarray):
         raise ValueError(f"bonds must be (M, 2) pairs or (M, 3) (type, a, b) rows, got {arr.shape}")
     if arr.shape[1] == 3:
         arr = arr[arr[:, 0] > 0][:, 1:]
-    where = {int(t): k for k, t in enumerate(np.asarray(ids))}
-    agg, wall = set(), set()
-    for a, b in arr:
-        a, b = int(a), int(b)
-        if a not in where or b not in where:
+    ids = np.asarray(ids, dtype=np.int64)
+    is_wall = np.asarray(is_wall, dtype=bool)
+    # row of each bond atom by binary search over the sorted IDs (IDs are unique tags)
+    order = np.argsort(ids, kind="stable")
+    sid = ids[order]
+    pos = np.minimum(np.searchsorted(sid, arr), max(len(sid) - 1, 0))
+    found = (sid[pos] == arr) if len(sid) else np.zeros(arr.shape, dtype=bool)
+    rows = order[pos] if len(sid) else pos
+    wa, wb = is_wall[rows[:, 0]], is_wall[rows[:, 1]]
+    bad = ~found.all(axis=1) | (arr[:, 0] == arr[:, 1]) | (wa & wb)
+    if bad.any():                     # the first offending bond, as a scan in order finds it
+        k = int(np.flatnonzero(bad)[0])
+        a, b = int(arr[k, 0]), int(arr[k, 1])
+        if not found[k].all():
             raise ValueError(f"bond {a}-{b} names an atom that is not in the system")
-        wa, wb = bool(is_wall[where[a]]), bool(is_wall[where[b]])
         if a == b:
             raise ValueError(f"self-bond on atom {a}")
-        if wa and wb:
-            raise ValueError(f"wall-wall bond {a}-{b}: the wall is rigid and never bonds itself")
-        if wa or wb:
-            wall.add((b, a) if wa else (a, b))
-        else:
-            agg.add((a, b) if a < b else (b, a))
+        raise ValueError(f"wall-wall bond {a}-{b}: the wall is rigid and never bonds itself")
+    a, b = arr[:, 0], arr[:, 1]
+    onwall = wa | wb
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    agg = set(zip(lo[~onwall].tolist(), hi[~onwall].tolist()))
+    wall = set(zip(np.where(wa, b, a)[onwall].tolist(), np.where(wa, a, b)[onwall].tolist()))
     return agg, wall
 
 
@@ -155,6 +163,11 @@ def unwrap(x: np.ndarray, pairs: np.ndarray, box_lengths=None, periodic=(True, T
         return x
     n = len(x)
     pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    # no bond needs an image shift (every one shorter than half a periodic edge): the BFS
+    # below would shift nothing either (by induction along it), so x is already whole
+    Ls = np.where(L > 0, L, 1.0)
+    if not np.any((np.round((x[pairs[:, 0]] - x[pairs[:, 1]]) / Ls) != 0) & (L > 0)):
+        return x
     g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n)).tocsr()
     g = g + g.T
     seen = np.zeros(n, dtype=bool)
@@ -316,23 +329,29 @@ def fragment_table(ids, x, agg_bonds, wall_bonds=(), v=None, box_lengths=None,
         wall_count[lab[index[int(a)]]] += 1
     nrm = np.asarray(normal, dtype=float)
     nrm = nrm / np.linalg.norm(nrm)
+    vv = None if v is None else np.asarray(v, dtype=float)
+    # the rows of each fragment, ascending (a stable sort by label)
+    members = np.split(np.argsort(lab, kind="stable"), np.cumsum(np.bincount(lab))[:-1]) \
+        if nfrag else []
+    rg_single = radius_of_gyration(np.zeros((1, 3)), sphere_radius)
     out = []
     for f in range(nfrag):
-        rows = np.flatnonzero(lab == f)
+        rows = members[f]
+        single = len(rows) == 1         # a singlet: its centre is its mean, R_g the sphere's
         rec = {
             "size": int(len(rows)),
-            "ids": [int(t) for t in ids[rows]],
-            "rg": radius_of_gyration(xu[rows], sphere_radius),
-            "com": [float(c) for c in xu[rows].mean(axis=0)],
+            "ids": ids[rows].tolist(),
+            "rg": rg_single if single else radius_of_gyration(xu[rows], sphere_radius),
+            "com": (xu[rows[0]] if single else xu[rows].mean(axis=0)).tolist(),
             "n_bonds": int(nb[f]),
             "n_wall_bonds": int(wall_count[f]),
             "wall_bonded": bool(wall_count[f] > 0),
             "v_com": None,
             "v_normal": None,
         }
-        if v is not None:
-            vc = np.asarray(v, dtype=float)[rows].mean(axis=0)
-            rec["v_com"] = [float(c) for c in vc]
+        if vv is not None:
+            vc = vv[rows[0]] if single else vv[rows].mean(axis=0)
+            rec["v_com"] = vc.tolist()
             rec["v_normal"] = float(vc @ nrm)
         if rec["wall_bonded"]:
             rec["state"] = "deposited"

@@ -154,8 +154,8 @@ class ImpactRunner:
             # the states are read from LAMMPS (and initial.data/final.data only by user decks
             # without fam_x0, which ignore the variable): no data files unless they are kept
             variables.setdefault("write_files", "1" if self.keep else "0")
-            for name, value in variables.items():
-                lmp.command(f'variable {name} index "{value}"')
+            lmp.commands_list([f'variable {name} index "{value}"'
+                               for name, value in variables.items()])
             deck = (collision.DECK if task.kind == "collision"
                     else self.deck if task.model == "fam" else JKR_DECK)
             self._check_deck_unchanged(Path(deck))
