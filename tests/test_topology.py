@@ -551,6 +551,37 @@ def test_contacts_of_atoms_that_never_move(new_lammps, tmp_path, search):
     assert fvec(lmp)[:2] == [0.0, 2.0]
 
 
+@pytest.mark.parametrize("search", ["pairlist", "own"])
+def test_wall_contact_found_after_a_flight_from_far_away(new_lammps, tmp_path, search):
+    """A mover that starts farther from the wall than any candidate cutoff (the own search
+    then skips the wall's cells, which are sized by the shorter wall-bond r0) and flies onto
+    a wall sphere bonds to it at the step the pair list finds (mover 1 at 5 r0 above wall
+    sphere 2, 3 and 4 wall spheres beside it that it never reaches)."""
+    z0 = 5.0 * tu.R0_WALL
+    x = np.array([[0.0, 0.0, z0], [0.0, 0.0, 0.0], [3 * tu.D_S, 0.0, 0.0],
+                  [0.0, 3 * tu.D_S, 0.0]])
+    f = tmp_path / "in.data"
+    tu.make_data(f, x, [], [1, 2, 2, 2], with_configs=False)
+    lmp = new_lammps()
+    text = tu.deck(f, topo_args=None, integrate=False, dt=1e-3)
+    if search == "own":
+        text = tu.without_pair_style(text)
+    lmp.commands_string(text)
+    lmp.command("group movers id 1")
+    lmp.command(f"fix topo all fam/topology 1 {NOCHECK}"
+                + (" neighcheck movers" if search == "own" else ""))
+    lmp.command("fix nve movers nve")
+    lmp.command("velocity movers set 0 0 -100 units box")
+    # 1e-3 ns x 100 nm/ns = 0.1 nm per step: contact at z = R0_WALL after 4 r0 / 0.1 steps
+    steps = int(np.ceil((z0 - tu.R0_WALL) / 0.1))
+    lmp.command(f"run {steps - 2}")
+    assert lmp.extract_global("nbonds") == 0
+    lmp.command("run 4")
+    bonds = [b for b in tu.lammps_topology(lmp)["bonds"]]
+    assert bonds == [(2, 1, 2)]
+    assert fvec(lmp)[:2] == [0.0, 1.0]
+
+
 @pytest.mark.parametrize("newton", ["on", "off"])
 def test_event_next_to_a_turned_off_bond(new_lammps, tmp_path, newton):
     """A turned-off bond (type < 0) on an atom touched by an event: the topology lists are

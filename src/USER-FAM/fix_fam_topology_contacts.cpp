@@ -283,7 +283,11 @@ int FixFAMTopology::static_bondable()
    pair-list search: all unbonded pairs within r0 + skin that can bond.
    Two cell indices: the group's atoms, made at every build, and the
    atoms outside the group (they never move: a wall), kept while the same
-   atoms sit at the same indices and positions (compared exactly).
+   atoms sit at the same indices and positions (compared exactly) and the
+   skin is the same.  The static cells are as large as the longest
+   candidate cutoff of a pair with a static atom (the wall's r0 is shorter
+   than the aggregate's), and an atom farther than that from the static
+   atoms' bounding box does not search them.
 ------------------------------------------------------------------------- */
 
 void FixFAMTopology::CellIndex::index()
