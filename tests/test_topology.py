@@ -526,6 +526,24 @@ def test_break_and_create_keywords(new_lammps, tmp_path, args, broken, formed):
     assert fvec(lmp)[:2] == [float(broken), float(formed)]
 
 
+def with_movers(new_lammps, tmp_path, x, bonds, types, movers, search, dt, topo_group):
+    """An instance where only the atoms ``movers`` (IDs) are integrated (group movers), fix
+    fam/topology on ``topo_group`` with contacts from the pair lists or (search "own") from
+    its own search with ``neighcheck movers``."""
+    f = tmp_path / "in.data"
+    tu.make_data(f, x, bonds, types, with_configs=False)
+    lmp = new_lammps()
+    text = tu.deck(f, topo_args=None, integrate=False, dt=dt)
+    if search == "own":
+        text = tu.without_pair_style(text)
+    lmp.commands_string(text)
+    lmp.command(f"group movers id {movers}")
+    lmp.command(f"fix topo {topo_group} fam/topology 1 {NOCHECK}"
+                + (" neighcheck movers" if search == "own" else ""))
+    lmp.command("fix nve movers nve")
+    return lmp
+
+
 @pytest.mark.parametrize("search", ["pairlist", "own"])
 def test_contacts_of_atoms_that_never_move(new_lammps, tmp_path, search):
     """Atoms outside the neighcheck group never move: the own search still finds their
@@ -534,17 +552,8 @@ def test_contacts_of_atoms_that_never_move(new_lammps, tmp_path, search):
     static atoms in contact, far away)."""
     x = np.array([[0.0, 0.0, 0.0], [tu.D_P, 0.0, 0.0], [100.0, 0.0, 0.0],
                   [100.0 + 0.99 * tu.D_P, 0.0, 0.0], [0.0, 0.99 * tu.D_P, 0.0]])
-    f = tmp_path / "in.data"
-    tu.make_data(f, x, [(1, 2)], [1] * 5, with_configs=False)
-    lmp = new_lammps()
-    text = tu.deck(f, topo_args=None, integrate=False, dt=TINY_DT)
-    if search == "own":
-        text = tu.without_pair_style(text)
-    lmp.commands_string(text)
-    lmp.command("group movers id 1 2")
-    lmp.command(f"fix topo agg fam/topology 1 {NOCHECK}"
-                + (" neighcheck movers" if search == "own" else ""))
-    lmp.command("fix nve movers nve")
+    lmp = with_movers(new_lammps, tmp_path, x, [(1, 2)], [1] * 5, "1 2", search, TINY_DT,
+                      "agg")
     lmp.command("run 1")
     bonds = [b[1:] for b in tu.lammps_topology(lmp)["bonds"]]
     assert sorted(bonds) == [(1, 2), (1, 5), (3, 4)]
@@ -560,17 +569,7 @@ def test_wall_contact_found_after_a_flight_from_far_away(new_lammps, tmp_path, s
     z0 = 5.0 * tu.R0_WALL
     x = np.array([[0.0, 0.0, z0], [0.0, 0.0, 0.0], [3 * tu.D_S, 0.0, 0.0],
                   [0.0, 3 * tu.D_S, 0.0]])
-    f = tmp_path / "in.data"
-    tu.make_data(f, x, [], [1, 2, 2, 2], with_configs=False)
-    lmp = new_lammps()
-    text = tu.deck(f, topo_args=None, integrate=False, dt=1e-3)
-    if search == "own":
-        text = tu.without_pair_style(text)
-    lmp.commands_string(text)
-    lmp.command("group movers id 1")
-    lmp.command(f"fix topo all fam/topology 1 {NOCHECK}"
-                + (" neighcheck movers" if search == "own" else ""))
-    lmp.command("fix nve movers nve")
+    lmp = with_movers(new_lammps, tmp_path, x, [], [1, 2, 2, 2], "1", search, 1e-3, "all")
     lmp.command("velocity movers set 0 0 -100 units box")
     # 1e-3 ns x 100 nm/ns = 0.1 nm per step: contact at z = R0_WALL after 4 r0 / 0.1 steps
     steps = int(np.ceil((z0 - tu.R0_WALL) / 0.1))
