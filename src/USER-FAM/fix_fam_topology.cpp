@@ -721,6 +721,10 @@ void FixFAMTopology::apply_create(tagint u, tagint v, int bt)
 
 void FixFAMTopology::allgather_tags(const std::vector<tagint> &mine, std::vector<tagint> &all)
 {
+  if (nprocs == 1) {    // every step calls this: no collective (and no allocation) on 1 rank
+    all = mine;
+    return;
+  }
   int nmine = static_cast<int>(mine.size());
   std::vector<int> counts(nprocs), displs(nprocs);
   MPI_Allgather(&nmine, 1, MPI_INT, counts.data(), 1, MPI_INT, world);

@@ -160,8 +160,8 @@ int FixFAMTopology::check_moved()
     const double d2 = dx * dx + dy * dy + dz * dz;
     if (d2 > d2max) d2max = d2;
   }
-  double all = 0.0;
-  MPI_Allreduce(&d2max, &all, 1, MPI_DOUBLE, MPI_MAX, world);
+  double all = d2max;    // (every step: no collective on 1 rank)
+  if (nprocs > 1) MPI_Allreduce(&d2max, &all, 1, MPI_DOUBLE, MPI_MAX, world);
   maxdisp = sqrt(all);    // no atom moved farther since the last build (find_events)
   return all > trigger;
 }
