@@ -300,3 +300,5 @@ def test_split_bonds_sorts_pairs_and_names_the_bad_bond():
         split_bonds([(1, 7, 3), (1, 3, 3), (1, 9, 5)], ids, wall)
     with pytest.raises(ValueError, match="wall-wall bond 9-5"):
         split_bonds([(1, 9, 5), (1, 3, 3)], ids, wall)
+    with pytest.raises(ValueError, match="bond 7-3 names an atom"):    # no atoms at all
+        split_bonds([(1, 7, 3)], np.array([], dtype=int), np.array([], dtype=bool))

@@ -107,11 +107,14 @@ def split_bonds(bonds, ids: np.ndarray, is_wall: np.ndarray):
     ids = np.asarray(ids, dtype=np.int64)
     is_wall = np.asarray(is_wall, dtype=bool)
     # row of each bond atom by binary search over the sorted IDs (IDs are unique tags)
+    if len(ids) == 0:
+        raise ValueError(f"bond {int(arr[0, 0])}-{int(arr[0, 1])} names an atom that is not in "
+                         "the system")
     order = np.argsort(ids, kind="stable")
     sid = ids[order]
-    pos = np.minimum(np.searchsorted(sid, arr), max(len(sid) - 1, 0))
-    found = (sid[pos] == arr) if len(sid) else np.zeros(arr.shape, dtype=bool)
-    rows = order[pos] if len(sid) else pos
+    pos = np.minimum(np.searchsorted(sid, arr), len(sid) - 1)
+    found = sid[pos] == arr
+    rows = order[pos]
     wa, wb = is_wall[rows[:, 0]], is_wall[rows[:, 1]]
     bad = ~found.all(axis=1) | (arr[:, 0] == arr[:, 1]) | (wa & wb)
     if bad.any():                     # the first offending bond, as a scan in order finds it
